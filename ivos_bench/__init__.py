@@ -1,0 +1,22 @@
+"""ivos-bench: dataset toolkit and benchmark harness for IVOS.
+
+Heavy submodules (torch, rerun) are never imported here, so that ``import ivos_bench``
+and the CLI start fast.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__version__ = "0.1.0"
+
+__all__ = ["IvosError", "__version__", "open_index"]
+
+from ivos_bench.errors import IvosError
+
+
+def open_index(path: Any) -> Any:
+    """Open a unified index folder written by ``ivos-bench index`` (see docs/index-schema.md)."""
+    from ivos_bench.index.api import open_index as _open_index
+
+    return _open_index(path)

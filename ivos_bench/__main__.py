@@ -1,0 +1,3 @@
+from ivos_bench.cli import main
+
+main()

@@ -1,0 +1,69 @@
+"""Atomic outputs: write to a temporary sibling, then rename into place.
+
+An interrupted or failed write leaves whatever was at the destination before intact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from ivos_bench.errors import IvosError
+
+
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder + ``os.replace``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    write_bytes(path, text.encode("utf-8"))
+
+
+def _is_empty_dir(path: Path) -> bool:
+    return path.is_dir() and not any(path.iterdir())
+
+
+@contextlib.contextmanager
+def atomic_dir(dest: str | Path, *, force: bool = False) -> Iterator[Path]:
+    """Build a folder in a temporary sibling and move it to ``dest`` when the block succeeds.
+
+    ``dest`` that exists and is not empty is refused unless ``force``; with ``force`` the
+    old folder is replaced only after the new one is complete. On any exception the
+    temporary folder is removed and ``dest`` is left as it was.
+    """
+    dest = Path(dest)
+    if dest.exists() and not dest.is_dir():
+        raise IvosError("exists and is not a folder", file=dest)
+    if dest.exists() and not _is_empty_dir(dest) and not force:
+        raise IvosError("exists and is not empty (use --force to replace it)", file=dest)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", suffix=".partial", dir=dest.parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old: Path | None = None
+    if dest.exists():
+        old = dest.with_name(f".{dest.name}.old-{os.getpid()}")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(dest, old)
+    os.replace(tmp, dest)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

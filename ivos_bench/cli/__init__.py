@@ -1,0 +1,95 @@
+"""The ``ivos-bench`` command line: a thin click layer over the library.
+
+Verbs are loaded lazily from :data:`VERBS` so that ``ivos-bench --help`` imports no
+verb module (and so no numpy/torch/rerun). To add a verb: write
+``ivos_bench/cli/<verb>.py`` with a click command and add one line to ``VERBS``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Sequence
+
+import click
+
+from ivos_bench import __version__
+from ivos_bench.errors import IvosError
+
+#: verb -> ("module:attribute", one-line summary shown by --help). Keep sorted by workflow.
+VERBS: dict[str, tuple[str, str]] = {
+    "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
+    "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
+}
+
+_state = {"debug": False}
+
+
+class LazyGroup(click.Group):
+    """A click group whose subcommands are imported only when invoked."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(VERBS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in VERBS:
+            return None
+        target, _ = VERBS[cmd_name]
+        module_name, attr = target.split(":")
+        command = getattr(importlib.import_module(module_name), attr)
+        assert isinstance(command, click.Command)
+        return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        rows = [(name, summary) for name, (_, summary) in VERBS.items()]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="ivos-bench")
+@click.option("--debug", is_flag=True, help="Show full tracebacks on errors.")
+def cli(debug: bool) -> None:
+    """ivos-bench: the IVOS dataset toolkit and benchmark harness.
+
+    Load VIA annotations and IVOS/DAVIS layouts into one Parquet index, run segmenters
+    under the benchmark protocols, score them with DAVIS-exact J and F, and browse it all
+    in rerun. See `ivos-bench VERB --help` for each verb.
+    """
+    _state["debug"] = debug
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Console-script entry point: one clear error line and a non-zero exit, no traceback
+    unless ``--debug``."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    _state["debug"] = "--debug" in args
+    try:
+        cli.main(args=args, prog_name="ivos-bench", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("Aborted.", err=True)
+        sys.exit(130)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.ClickException as exc:
+        if _state["debug"]:
+            raise
+        exc.show()
+        sys.exit(exc.exit_code)
+    except IvosError as exc:
+        if _state["debug"]:
+            raise
+        click.echo(f"error: {exc}", err=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        if _state["debug"]:
+            raise
+        click.echo("Interrupted.", err=True)
+        sys.exit(130)
+    except Exception as exc:  # an unexpected failure is still one line without --debug
+        if _state["debug"]:
+            raise
+        click.echo(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)",
+                   err=True)
+        sys.exit(1)
+    sys.exit(0)
