@@ -1,0 +1,87 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from baselines.motadapt.flow import dis_flow, flow_to_color, frame_flows, make_colorwheel
+
+
+def test_colorwheel_has_55_colours_at_known_anchors() -> None:
+    w = make_colorwheel()
+    assert w.shape == (55, 3)
+    # start of each segment: red, yellow, green, cyan, blue, magenta
+    assert w[0].tolist() == [255, 0, 0]
+    assert w[15].tolist() == [255, 255, 0]
+    assert w[21].tolist() == [0, 255, 0]
+    assert w[25].tolist() == [0, 255, 255]
+    assert w[36].tolist() == [0, 0, 255]
+    assert w[49].tolist() == [255, 0, 255]
+    # inside segments: floor(255 * i / n)
+    assert w[1].tolist() == [255, 17, 0]
+    assert w[27].tolist() == [0, 209, 255]
+    assert w[54].tolist() == [255, 0, 43]  # 255 - floor(255 * 5 / 6)
+
+
+def _one(u: float, v: float, max_flow: float | None = None) -> list[int]:
+    flow = np.array([[[u, v]]], np.float32)
+    return flow_to_color(flow, max_flow=max_flow)[0, 0].tolist()
+
+
+def test_known_directions() -> None:
+    assert _one(1, 0) == [255, 0, 0]  # right: red
+    assert _one(-1, 0) == [0, 209, 255]  # left: wheel[27]
+    assert _one(0, 1) == [255, 229, 0]  # down: halfway wheel[13..14]
+    assert _one(0, -1) == [88, 0, 255]  # up: halfway wheel[40..41]
+    assert _one(0, 0) == [255, 255, 255]  # no motion: white
+
+
+def test_magnitude_saturation_and_overflow() -> None:
+    assert _one(1, 0, max_flow=2.0) == [255, 127, 127]  # half magnitude: half saturated
+    assert _one(4, 0, max_flow=2.0) == [191, 0, 0]  # beyond max: darkened by 0.75
+
+
+def test_normalised_by_largest_vector() -> None:
+    flow = np.zeros((1, 2, 2), np.float32)
+    flow[0, 0] = (10, 0)
+    flow[0, 1] = (5, 0)
+    img = flow_to_color(flow)
+    assert img[0, 0].tolist() == [255, 0, 0]
+    assert img[0, 1].tolist() == [255, 127, 127]
+
+
+def test_non_finite_is_black_and_bad_shape_rejected() -> None:
+    flow = np.array([[[np.nan, 0.0], [1.0, 0.0]]], np.float32)
+    img = flow_to_color(flow)
+    assert img[0, 0].tolist() == [0, 0, 0]
+    assert img[0, 1].tolist() == [255, 0, 0]
+    with pytest.raises(ValueError):
+        flow_to_color(np.zeros((3, 3)))
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-50, 50), st.floats(-50, 50), st.floats(0.1, 10))
+def test_scale_invariance_of_direction(u: float, v: float, k: float) -> None:
+    flow = np.array([[[u, v], [0, 0]]], np.float64)
+    a = flow_to_color(flow)
+    b = flow_to_color(flow * k)
+    assert np.abs(a.astype(int) - b.astype(int)).max() <= 1
+    assert a[0, 1].tolist() == [255, 255, 255]
+
+
+def test_dis_flow_recovers_a_shift() -> None:
+    rng = np.random.default_rng(0)
+    base = rng.integers(0, 255, (80, 100), dtype=np.uint8)
+    import cv2
+
+    base = cv2.GaussianBlur(base, (7, 7), 2)
+    shifted = np.roll(base, 3, axis=1)  # content moves 3 px right
+    flow = dis_flow(base, shifted, preset="medium")
+    u = np.median(flow[20:60, 20:80, 0])
+    v = np.median(flow[20:60, 20:80, 1])
+    assert abs(u - 3) < 0.5 and abs(v) < 0.5
+    flows = frame_flows([base, shifted])
+    assert len(flows) == 2
+    assert np.median(flows[1][20:60, 20:80, 0]) == pytest.approx(3, abs=0.5)
+    assert frame_flows([base])[0].shape == (80, 100, 2)
