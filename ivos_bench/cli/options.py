@@ -1,0 +1,59 @@
+"""Shared click options: the selection language (docs/protocols.md) for every verb.
+
+Usage::
+
+    @click.command()
+    @selection_options
+    def verb(**kwargs):
+        selection = selection_from_kwargs(kwargs)   # pops the selection keys
+
+Every key is repeatable and takes comma-separated values too
+(``--split scale --split rotation`` == ``--split scale,rotation``): OR within a key,
+AND across keys.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import click
+
+from ivos_bench.index.selection import KEYS, Selection
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_HELP = {
+    "split": "Split name (e.g. scale, tasks, val) or SET:SPLIT (davis-2016:val).",
+    "setting": "teaching, task or video.",
+    "transformation": ("translation, scale, planar_rotation, out_of_plane_rotation, non_rigid,"
+                       " rotation."),
+    "illumination": "daylight or indoor.",
+    "category": "Object category (bottle, mug, ...).",
+    "instance": "Object instance (bottle2, ...).",
+    "task": "Manipulation task (cutting, pouring, stirring, drinking).",
+    "actor": "human or robot.",
+    "sequence": "Sequence id; a value ending in / selects every id under it.",
+}
+
+
+def selection_options(func: F) -> F:
+    """Add ``--split --setting ... --sequence`` and ``--splits-file`` to a click command."""
+    func = click.option("--splits-file", "splits_files", multiple=True,
+                        type=click.Path(exists=True, dir_okay=True),
+                        help="Extra split definition file, or a folder of them (repeatable).")(func)
+    for key in reversed(KEYS):
+        func = click.option(f"--{key}", f"sel_{key}", multiple=True, metavar="VALUE",
+                            help=_HELP[key] + " Repeatable.")(func)
+    return func
+
+
+def selection_from_kwargs(kwargs: dict[str, Any]) -> Selection:
+    """Pop the options :func:`selection_options` added out of ``kwargs``; return the Selection."""
+    values: dict[str, tuple[str, ...]] = {}
+    for key in KEYS:
+        raw = kwargs.pop(f"sel_{key}", ()) or ()
+        items = [v.strip() for chunk in raw for v in str(chunk).split(",") if v.strip()]
+        values[key] = tuple(dict.fromkeys(items))
+    files = tuple(str(p) for p in (kwargs.pop("splits_files", ()) or ()))
+    return Selection(**values, splits_files=files)

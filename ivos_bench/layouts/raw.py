@@ -1,0 +1,164 @@
+"""The IVOS raw (curator) layout: one folder per recording session (docs/data-layout.md §1).
+
+``find_sessions(root)`` lists the sessions with their ``session.json`` and files; it only
+reads ``dataset.json``/``session.json`` and lists folders, never an image or annotation.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ivos_bench.errors import InputUnreadable, IvosError
+
+#: Frame file extensions read from ``frames/`` (compared lower-case).
+FRAME_EXTENSIONS = (".jpg", ".jpeg", ".png")
+DEFAULT_ANNOTATION = "annotations.json"
+
+
+@dataclass
+class RawSession:
+    """One recording session folder.
+
+    ``sequence_id`` is the folder relative to the root (``teaching/<cat>/<inst>/<transf>/<illum>``
+    or ``tasks/<task>/<actor>/<session>``); ``kind`` ``teaching`` or ``task`` (from the path);
+    ``meta`` the parsed ``session.json``; ``frames`` the frame files sorted by name (frame
+    index = position); ``frame_bytes`` their sizes in bytes; the other paths are None when the
+    file is absent.
+    """
+
+    path: Path
+    sequence_id: str
+    kind: str
+    meta: dict[str, Any]
+    frames: list[Path]
+    annotation_path: Path | None
+    waypoints_path: Path | None
+    trajectory_path: Path | None
+    frame_bytes: list[int] = field(default_factory=list)
+
+    @property
+    def path_fields(self) -> dict[str, str]:
+        """The fields the folder path states (category/instance/... or task/actor/session)."""
+        parts = self.sequence_id.split("/")
+        if self.kind == "teaching":
+            return dict(zip(("category", "instance", "transformation", "illumination"), parts[1:],
+                            strict=True))
+        return dict(zip(("task", "actor", "session"), parts[1:], strict=True))
+
+
+def is_raw_root(root: Path) -> bool:
+    """True when ``root/dataset.json`` says ``"layout": "ivos-raw"``."""
+    path = root / "dataset.json"
+    if not path.is_file():
+        return False
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("layout") == "ivos-raw"
+
+
+def read_json_object(path: Path) -> dict[str, Any]:
+    """Read a JSON file that must hold an object; located errors otherwise."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from exc
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        line = getattr(exc, "lineno", None)
+        raise InputUnreadable(f"not valid JSON: {getattr(exc, 'msg', exc)}", file=path,
+                              line=line) from exc
+    if not isinstance(data, dict):
+        raise IvosError("must hold a JSON object", file=path)
+    return data
+
+
+def read_dataset_meta(root: str | Path) -> dict[str, Any]:
+    """The parsed ``ROOT/dataset.json`` of a raw dataset."""
+    root = Path(root)
+    data = read_json_object(root / "dataset.json")
+    if data.get("layout") != "ivos-raw":
+        raise IvosError(f'"layout" must be "ivos-raw", not {data.get("layout")!r}',
+                        file=root / "dataset.json")
+    return data
+
+
+def list_frames(folder: Path) -> tuple[list[Path], list[int]]:
+    """Frame files of ``folder`` sorted by name, and their byte sizes. Missing folder: empty."""
+    entries: list[tuple[str, int]] = []
+    try:
+        with os.scandir(folder) as it:
+            for entry in it:
+                if entry.name.startswith("."):
+                    continue
+                if os.path.splitext(entry.name)[1].lower() in FRAME_EXTENSIONS and entry.is_file():
+                    entries.append((entry.name, entry.stat().st_size))
+    except FileNotFoundError:
+        return [], []
+    entries.sort()
+    return [folder / n for n, _ in entries], [s for _, s in entries]
+
+
+def _session(root: Path, folder: Path, kind: str) -> RawSession:
+    meta = read_json_object(folder / "session.json")
+    frames, sizes = list_frames(folder / "frames")
+    ann_name = meta.get("annotation", DEFAULT_ANNOTATION)
+    if not isinstance(ann_name, str) or not ann_name or "/" in ann_name or "\\" in ann_name:
+        raise IvosError(f'"annotation" must be a file name, not {ann_name!r}',
+                        file=folder / "session.json")
+    ann = folder / ann_name
+    wp = folder / "waypoints.csv"
+    tr = folder / "trajectory.csv"
+    return RawSession(path=folder, sequence_id=folder.relative_to(root).as_posix(), kind=kind,
+                      meta=meta, frames=frames, frame_bytes=sizes,
+                      annotation_path=ann if ann.is_file() else None,
+                      waypoints_path=wp if wp.is_file() else None,
+                      trajectory_path=tr if tr.is_file() else None)
+
+
+def find_sessions(root: str | Path) -> list[RawSession]:
+    """Every session of a raw dataset, sorted by sequence id.
+
+    A session is a folder ``teaching/*/*/*/*`` or ``tasks/*/*/*`` holding ``session.json``.
+    Raises InputUnreadable when ``root`` is not a raw dataset, IvosError (naming the file)
+    for an unreadable ``session.json``.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise InputUnreadable("no such folder", file=root)
+    if not (root / "dataset.json").is_file():
+        raise InputUnreadable("not an IVOS raw dataset: no dataset.json", file=root)
+    read_dataset_meta(root)
+    found: list[RawSession] = []
+    for pattern, kind in (("teaching/*/*/*/*/session.json", "teaching"),
+                          ("tasks/*/*/*/session.json", "task")):
+        for meta_path in root.glob(pattern):
+            found.append(_session(root, meta_path.parent, kind))
+    found.sort(key=lambda s: s.sequence_id)
+    return found
+
+
+def session_problems(session: RawSession) -> list[str]:
+    """Inconsistencies between a session's folder, ``session.json`` and files (warnings)."""
+    problems: list[str] = []
+    meta = session.meta
+    want_kind = session.kind
+    if meta.get("kind") not in (None, want_kind):
+        problems.append(f'"kind" is {meta.get("kind")!r} but the folder is a {want_kind} session')
+    for key, value in session.path_fields.items():
+        if key in meta and meta[key] != value:
+            problems.append(f'"{key}" is {meta[key]!r} but the folder says {value!r}')
+    n = meta.get("num_frames")
+    if isinstance(n, int) and n != len(session.frames):
+        problems.append(f'"num_frames" is {n} but frames/ holds {len(session.frames)} frames')
+    if not session.frames:
+        problems.append("frames/ holds no frames")
+    if session.annotation_path is None:
+        problems.append(f"no annotation file {meta.get('annotation', DEFAULT_ANNOTATION)}")
+    return problems
