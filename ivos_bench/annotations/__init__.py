@@ -1,0 +1,35 @@
+"""VIA annotations: the typed model, readers and writers of every VIA version,
+rasterization under the pixel-centre convention, validation and conversion.
+
+Public API (docs/annotations.md): :func:`read_via`, :func:`write_via`,
+:func:`polygon_mask`, :func:`shape_mask`, :func:`validate_path`.
+"""
+
+from __future__ import annotations
+
+from ivos_bench.annotations.model import (
+    ROLES,
+    VIA3_SHAPE_IDS,
+    Region,
+    Shape,
+    ShapeKind,
+    TemporalSegment,
+    ViaFile,
+    ViaProject,
+)
+from ivos_bench.annotations.schema import CATEGORIES
+from ivos_bench.annotations.via_write import render_via, write_via
+
+__all__ = [
+    "CATEGORIES",
+    "ROLES",
+    "VIA3_SHAPE_IDS",
+    "Region",
+    "Shape",
+    "ShapeKind",
+    "TemporalSegment",
+    "ViaFile",
+    "ViaProject",
+    "render_via",
+    "write_via",
+]
