@@ -1,0 +1,85 @@
+"""Pseudo-labels from the teacher's foreground probability (paper, Algorithm 1).
+
+Labels are uint8 (H, W): 0 negative, 1 positive, 255 ignored. Distances in pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+IGNORE = 255
+
+
+@dataclass(frozen=True)
+class PseudoParams:
+    """Discrete pseudo-label settings: positive threshold on the normalised probability,
+    square erosion size of the positive mask, distance (px) beyond which pixels are negative."""
+
+    pos_threshold: float = 0.8
+    erosion: int = 3
+    neg_distance: float = 20.0
+
+
+#: The paper's settings per dataset family (IVOS is recorded indoors, close up).
+IVOS = PseudoParams(0.8, 3, 20.0)
+DAVIS = PseudoParams(0.8, 15, 220.0)
+
+
+def params_for(dataset: str) -> PseudoParams:
+    """DAVIS settings when the dataset name contains ``davis`` or ``fbms``, else IVOS's."""
+    name = dataset.lower()
+    return DAVIS if ("davis" in name or "fbms" in name) else IVOS
+
+
+def remove_human(prob: np.ndarray, human: np.ndarray | None) -> np.ndarray:
+    """``prob`` with the human pixels set to 0 (float32 copy)."""
+    out = np.array(prob, dtype=np.float32, copy=True)
+    if human is not None:
+        out[np.asarray(human, bool)] = 0.0
+    return out
+
+
+def normalise(prob: np.ndarray) -> np.ndarray:
+    """Min-max normalise to [0, 1] (float32); a constant map becomes all zeros."""
+    p = np.asarray(prob, dtype=np.float32)
+    lo, hi = float(p.min(initial=0.0)), float(p.max(initial=0.0))
+    if p.size:
+        lo, hi = float(p.min()), float(p.max())
+    if hi - lo <= 1e-12:
+        return np.zeros_like(p)
+    return (p - lo) / (hi - lo)
+
+
+def discrete_labels(prob: np.ndarray, params: PseudoParams = IVOS) -> np.ndarray:
+    """Discrete pseudo-labels of a teacher probability map (H, W).
+
+    Positive: normalised probability > ``pos_threshold``, eroded by a square of side
+    ``erosion``. Negative: Euclidean distance to the (un-eroded) confident mask greater
+    than ``neg_distance``. Everything else ignored; with no confident pixel all is ignored.
+    """
+    p = normalise(prob)
+    confident = p > params.pos_threshold
+    labels = np.full(p.shape, IGNORE, np.uint8)
+    if not confident.any():
+        return labels
+    dist = ndimage.distance_transform_edt(~confident)
+    labels[dist > params.neg_distance] = 0
+    positive = confident
+    if params.erosion > 1:
+        positive = ndimage.binary_erosion(confident, structure=np.ones((params.erosion,) * 2, bool),
+                                          border_value=1)
+    labels[positive] = 1
+    return labels
+
+
+def continuous_target(prob: np.ndarray) -> np.ndarray:
+    """The continuous (soft) target: the normalised probability itself, float32 in [0, 1]."""
+    return normalise(prob)
+
+
+def soft_to_labels(target: np.ndarray) -> np.ndarray:
+    """A uint8 0/1 view of a soft target (> 0.5 positive), for saving and viewing."""
+    return (np.asarray(target) > 0.5).astype(np.uint8)
