@@ -1,0 +1,152 @@
+"""Boundary measure F of DAVIS (davis2017-evaluation ``f_measure`` and ``_seg2bmap``).
+
+Boundary map: a pixel is boundary where it differs from its right, lower or lower-right
+neighbour; the last row compares with the right neighbour only, the last column with the
+lower neighbour only, the bottom-right pixel is never boundary (the image border itself is
+no boundary). Matching: a boundary pixel is matched when the other boundary map has a
+pixel within the skimage ``disk(r)`` around it, r = ``bound_th`` pixels when
+``bound_th >= 1`` else ``ceil(bound_th * sqrt(H^2 + W^2))``. No thinning.
+
+Speed: all work is confined to the bounding box of the union of both masks, grown by
+r + 1 pixels (clipped to the image). This gives the same numbers as the full image:
+outside the box both masks are 0, so every boundary pixel lies in the box grown by one
+pixel up/left; a zero row/column the box adds at its bottom/right edge is boundary-free under
+either rule (interior or last-row/column), so the crop's boundary map equals the full
+map restricted to it; every dilation source lies in the box, and a matched pixel is at
+most r from its source, so the dilation restricted to the box is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ivos_bench.errors import IvosError
+from ivos_bench.metrics._arrays import as_masks
+
+
+@dataclass(frozen=True)
+class MaskScores:
+    """Scores of one binary prediction against one binary ground truth (fractions in [0, 1])."""
+
+    J: float
+    F: float
+    F_precision: float
+    F_recall: float
+    region_precision: float
+    region_recall: float
+
+
+def bound_radius(height: int, width: int, bound_th: float = 0.008) -> float:
+    """Tolerance r in pixels: ``bound_th`` if >= 1 (whole pixels), else
+    ``ceil(bound_th * sqrt(H^2 + W^2))``."""
+    if not (bound_th > 0 and math.isfinite(bound_th)):
+        raise IvosError(f"bound_th must be a positive number, got {bound_th!r}")
+    if bound_th >= 1:
+        if bound_th != int(bound_th):
+            # skimage's disk of a fractional radius is an even-sized, off-centre kernel
+            raise IvosError("bound_th >= 1 is a radius in pixels and must be whole, "
+                            f"got {bound_th!r}")
+        return float(bound_th)
+    return float(np.ceil(bound_th * np.linalg.norm((height, width))))
+
+
+@lru_cache(maxsize=16)
+def _disk(radius: float) -> NDArray[np.uint8]:
+    from skimage.morphology import disk
+
+    return np.ascontiguousarray(disk(radius).astype(np.uint8))
+
+
+def seg2bmap(seg: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The DAVIS boundary map of a boolean (H, W) mask (see the module docstring)."""
+    s = np.asarray(seg, dtype=bool)
+    b = np.zeros_like(s)
+    core = s[:-1, :-1]
+    b[:-1, :-1] = (core ^ s[:-1, 1:]) | (core ^ s[1:, :-1]) | (core ^ s[1:, 1:])
+    b[-1, :-1] = s[-1, :-1] ^ s[-1, 1:]
+    b[:-1, -1] = s[:-1, -1] ^ s[1:, -1]
+    b[-1, -1] = False
+    return b
+
+
+def _prf(fg_b: NDArray[np.bool_], gt_b: NDArray[np.bool_], radius: float
+         ) -> tuple[float, float, float]:
+    n_fg = int(np.count_nonzero(fg_b))
+    n_gt = int(np.count_nonzero(gt_b))
+    # the official edge cases: (P, R) = (1, 0) / (0, 1) / (1, 1)
+    if n_fg == 0 and n_gt > 0:
+        precision, recall = 1.0, 0.0
+    elif n_fg > 0 and n_gt == 0:
+        precision, recall = 0.0, 1.0
+    elif n_fg == 0 and n_gt == 0:
+        precision, recall = 1.0, 1.0
+    else:
+        kernel = _disk(radius)
+        fg_dil = cv2.dilate(fg_b.view(np.uint8), kernel)
+        gt_dil = cv2.dilate(gt_b.view(np.uint8), kernel)
+        precision = np.count_nonzero(fg_b & gt_dil.view(bool)) / n_fg
+        recall = np.count_nonzero(gt_b & fg_dil.view(bool)) / n_gt
+    f = 0.0 if precision + recall == 0 else 2 * precision * recall / (precision + recall)
+    return float(precision), float(recall), float(f)
+
+
+def _union_box(u: NDArray[np.bool_], grow: int) -> tuple[slice, slice] | None:
+    rows = np.flatnonzero(u.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(u[rows[0]:rows[-1] + 1].any(axis=0))
+    h, w = u.shape
+    return (slice(max(0, int(rows[0]) - grow), min(h, int(rows[-1]) + grow + 1)),
+            slice(max(0, int(cols[0]) - grow), min(w, int(cols[-1]) + grow + 1)))
+
+
+def score_masks(gt: NDArray[np.generic], pred: NDArray[np.generic],
+                void: NDArray[np.generic] | None = None, bound_th: float = 0.008) -> MaskScores:
+    """J, boundary P/R/F and pixel precision/recall of one object in one frame, in one pass.
+
+    Arrays are (H, W), non-zero = inside; void pixels are removed from both masks first
+    (as the official code does). Numbers equal :func:`jaccard` and :func:`boundary_prf`.
+    """
+    g, p, v = as_masks(gt, pred, void)
+    radius = bound_radius(g.shape[0], g.shape[1], bound_th)
+    box = _union_box(g | p, math.ceil(radius) + 1)
+    if box is None:
+        return MaskScores(1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
+    g = g[box]
+    p = p[box]
+    if v is not None:
+        keep = ~v[box]
+        g = g & keep
+        p = p & keep
+    n_g = int(np.count_nonzero(g))
+    n_p = int(np.count_nonzero(p))
+    inter = int(np.count_nonzero(g & p))
+    union = n_g + n_p - inter
+    j = 1.0 if union == 0 else inter / union
+    precision, recall, f = _prf(seg2bmap(p), seg2bmap(g), radius)
+    return MaskScores(j, f, precision, recall,
+                      1.0 if n_p == 0 else inter / n_p, 1.0 if n_g == 0 else inter / n_g)
+
+
+def boundary_prf(gt: NDArray[np.generic], pred: NDArray[np.generic],
+                 void: NDArray[np.generic] | None = None, bound_th: float = 0.008
+                 ) -> tuple[float, float, float]:
+    """Boundary (precision, recall, F) of ``pred`` against ``gt`` (DAVIS ``f_measure``).
+
+    No boundary in either: (1, 1, 1); only in the prediction: (0, 1, 0); only in the
+    ground truth: (1, 0, 0); F = 0 when P + R = 0.
+    """
+    s = score_masks(gt, pred, void, bound_th)
+    return s.F_precision, s.F_recall, s.F
+
+
+def boundary_f(gt: NDArray[np.generic], pred: NDArray[np.generic],
+               void: NDArray[np.generic] | None = None, bound_th: float = 0.008) -> float:
+    """Boundary F-measure of ``pred`` against ``gt`` (see :func:`boundary_prf`)."""
+    return score_masks(gt, pred, void, bound_th).F

@@ -1,0 +1,72 @@
+"""Multi-object label maps: per-object scores of one frame.
+
+A label map is a (H, W) integer array: 0 background, k = object k, 255 void (ground truth
+only). A prediction holding only {0, 255} is a binary mask of a single object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ivos_bench.errors import IvosError
+from ivos_bench.metrics.boundary import MaskScores, score_masks
+
+VOID_LABEL = 255
+
+
+def prediction_labels(pred: NDArray[np.generic], object_ids: Sequence[int],
+                      allowed_ids: Collection[int] | None = None,
+                      source: str | Path | None = None, frame: int | str | None = None
+                      ) -> NDArray[np.generic]:
+    """Check a predicted label map and return it with object ids as values.
+
+    ``object_ids``: the ids scored in this frame; ``allowed_ids``: every id the ground
+    truth of the sequence has (default ``object_ids``). A boolean map, or a map whose only
+    non-zero value is 255 while exactly one object is scored, is that one object (binary
+    0/255 masks), never object 255. Any other id outside ``allowed_ids`` raises
+    :class:`IvosError` naming ``source``.
+    """
+    arr = np.asarray(pred)
+    if arr.ndim != 2:
+        raise IvosError(f"prediction must be a single-channel label map, got shape {arr.shape}",
+                        file=source, frame=frame)
+    if arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.integer):
+        if arr.dtype != np.bool_:
+            raise IvosError(f"prediction must hold integer object ids, got dtype {arr.dtype}",
+                            file=source, frame=frame)
+        if len(object_ids) != 1:
+            raise IvosError("a binary prediction can only stand for one object, but "
+                            f"{len(object_ids)} objects are scored", file=source, frame=frame)
+        return np.where(arr, np.uint8(object_ids[0]), np.uint8(0))
+    allowed = set(int(i) for i in (object_ids if allowed_ids is None else allowed_ids))
+    present = [int(x) for x in np.unique(arr) if x != 0]
+    if present == [VOID_LABEL] and len(object_ids) == 1 and VOID_LABEL not in allowed:
+        return np.where(arr == VOID_LABEL, object_ids[0], 0).astype(arr.dtype)
+    unknown = [i for i in present if i not in allowed]
+    if unknown:
+        raise IvosError(f"prediction has object id(s) {unknown} that the ground truth does not "
+                        f"have (ids: {sorted(allowed)}; 0/255 binary masks stand for one object "
+                        "only)", file=source, frame=frame)
+    return arr
+
+
+def score_label_maps(gt: NDArray[np.generic], pred: NDArray[np.generic], object_ids: Sequence[int],
+                     bound_th: float = 0.008, source: str | Path | None = None,
+                     frame: int | str | None = None) -> list[MaskScores]:
+    """Scores of each object id of ``object_ids`` (in that order) in one frame.
+
+    ``gt``: label map with 255 = void; ``pred``: a label map already checked by
+    :func:`prediction_labels`. An object missing from the prediction is scored as empty.
+    """
+    g = np.asarray(gt)
+    p = np.asarray(pred)
+    if g.shape != p.shape:
+        raise IvosError(f"prediction is {p.shape[1]}x{p.shape[0]} (WxH) but the ground truth is "
+                        f"{g.shape[1]}x{g.shape[0]}", file=source, frame=frame)
+    void = g == VOID_LABEL
+    has_void = bool(void.any())
+    return [score_masks(g == k, p == k, void if has_void else None, bound_th) for k in object_ids]
