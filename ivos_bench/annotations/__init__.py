@@ -18,18 +18,22 @@ from ivos_bench.annotations.model import (
     ViaProject,
 )
 from ivos_bench.annotations.schema import CATEGORIES
+from ivos_bench.annotations.via_read import ReadIssue, parse_via, read_via
 from ivos_bench.annotations.via_write import render_via, write_via
 
 __all__ = [
     "CATEGORIES",
     "ROLES",
     "VIA3_SHAPE_IDS",
+    "ReadIssue",
     "Region",
     "Shape",
     "ShapeKind",
     "TemporalSegment",
     "ViaFile",
     "ViaProject",
+    "parse_via",
+    "read_via",
     "render_via",
     "write_via",
 ]
