@@ -144,7 +144,8 @@ def _seg_columns(chunk: list[np.ndarray]) -> Any:
     for m in chunk:
         m = np.ascontiguousarray(m)
         if m.ndim != 2 or m.dtype not in (np.uint8, np.uint16):
-            raise IvosError(f"a class map must be a 2-D uint8/uint16 array, got {m.dtype} {m.shape}")
+            raise IvosError("a class map must be a 2-D uint8/uint16 array, "
+                            f"got {m.dtype} {m.shape}")
         fmts.append(rr.components.ImageFormat(width=m.shape[1], height=m.shape[0],
                                               channel_datatype="U8" if m.dtype == np.uint8
                                               else "U16"))

@@ -1,0 +1,153 @@
+"""Whole recordings: the sequences of a selection of an index, with runs, to an .rrd file,
+a spawned viewer or a gRPC server."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import sys
+import tempfile
+import uuid
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import rerun as rr
+
+from ivos_bench.errors import IvosError
+from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
+from ivos_bench.viz.log import DEFAULT_BATCH
+from ivos_bench.viz.runs import Run
+from ivos_bench.viz.sequence import as_runs, log_sequence
+
+APPLICATION_ID = "ivos-bench"
+
+
+def selection_slug(selection: Any) -> str:
+    """A file-name-safe name of a selection: ``split-scale_instance-bottle2``, ``all``."""
+    sel = _as_selection(selection)
+    parts = [f"{k}-{'+'.join(v)}" for k, v in sel.as_dict().items() if k != "splits_files"]
+    slug = re.sub(r"[^A-Za-z0-9.+=-]+", "-", "_".join(parts)).strip("-")
+    return (slug or "all")[:120]
+
+
+def default_rrd_name(selection: Any) -> str:
+    """``ivos-view-<selection slug>.rrd``."""
+    return f"ivos-view-{selection_slug(selection)}.rrd"
+
+
+def _as_selection(selection: Any) -> Any:
+    from ivos_bench.index.selection import Selection
+
+    if selection is None:
+        return Selection()
+    if isinstance(selection, Selection):
+        return selection
+    if isinstance(selection, Mapping):
+        return Selection.from_mapping(selection)
+    raise IvosError(f"a selection is a Selection or a mapping of keywords, got {selection!r}")
+
+
+def select_sequences(idx: Any, selection: Any) -> list[str]:
+    """Sequence ids of the selection, in the index's order."""
+    sel = _as_selection(selection)
+    df = idx.sequences(selection=sel)
+    ids = [str(s) for s in df["sequence_id"]]
+    if not ids:
+        raise IvosError(f"the selection ({sel.describe()}) matches no sequence")
+    return ids
+
+
+def recording_id_for(idx: Any, sequence_ids: list[str], runs: list[Run]) -> str:
+    """A recording id derived from the dataset, sequences and runs: the same inputs give the
+    same id, so re-written files replace each other in the viewer."""
+    fingerprint = getattr(getattr(idx, "info", None), "fingerprint", "") or ""
+    key = "\n".join([str(fingerprint), *sequence_ids, *(str(r.path.resolve()) for r in runs)])
+    return str(uuid.uuid5(uuid.NAMESPACE_URL, "ivos-bench:" + key))
+
+
+def log_recording(rec: rr.RecordingStream, idx: Any, sequence_ids: Iterable[str],
+                  runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
+                  batch: int = DEFAULT_BATCH, blueprint: bool = True) -> list[SequenceLayout]:
+    """Log several sequences (and runs) to ``rec``, then send the blueprint."""
+    run_list = as_runs(runs)
+    layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch)
+               for s in sequence_ids]
+    if blueprint:
+        rec.send_blueprint(make_blueprint(layouts))
+    return layouts
+
+
+def _open(index: Any) -> Any:
+    if isinstance(index, (str, os.PathLike)):
+        from ivos_bench import open_index
+
+        return open_index(index)
+    return index
+
+
+def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection: Any = None,
+                    runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
+                    batch: int = DEFAULT_BATCH) -> Path:
+    """Write one .rrd of the selected sequences with ground truth and the runs' layers.
+
+    ``index_path`` is an index folder (or an opened index); ``selection`` a
+    :class:`~ivos_bench.index.selection.Selection` or a mapping of selection keywords
+    (``{"instance": "bottle2"}``); ``runs`` are RUN_DIRs. The file is written atomically
+    (a temporary sibling renamed into place). Returns the path written.
+    """
+    out = Path(out_rrd)
+    idx = _open(index_path)
+    run_list = as_runs(runs)
+    ids = select_sequences(idx, selection)
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
+                             send_properties=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    os.close(fd)
+    try:
+        rec.save(tmp)
+        log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(Exception):
+            rec.disconnect()
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    return out
+
+
+def can_spawn_viewer() -> bool:
+    """Whether a native viewer can be started here: a display and the ``rerun`` executable."""
+    has_display = sys.platform in ("darwin", "win32") or bool(
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    exe = Path(sys.executable).with_name("rerun")
+    return has_display and (exe.exists() or shutil.which("rerun") is not None)
+
+
+def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
+                     runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
+                     batch: int = DEFAULT_BATCH) -> tuple[rr.RecordingStream, str | None]:
+    """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer) or ``serve`` (a
+    gRPC server in this process; returns its URL). The caller keeps the process alive
+    while serving."""
+    idx = _open(index_path)
+    run_list = as_runs(runs)
+    ids = select_sequences(idx, selection)
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
+                             send_properties=False)
+    url: str | None = None
+    if mode == "spawn":
+        rec.spawn()
+    elif mode == "serve":
+        url = rec.serve_grpc()
+    else:
+        raise IvosError(f"unknown viewer mode {mode!r} (spawn or serve)")
+    log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+    rec.flush()
+    return rec, url

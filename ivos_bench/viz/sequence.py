@@ -1,0 +1,281 @@
+"""The thin layer: pull one sequence (frames, ground truth, polygons, trajectories) from an
+index and each run's layers from its ``RUN_DIR``, and log them with the core functions.
+
+The index is used only through the documented API (docs/ARCHITECTURE.md): ``root``,
+``sequences/frames/objects/regions/trajectories(sequence=...)`` and ``mask(seq, frame)``,
+so any object with those methods works (tests use a small in-memory one).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import rerun as rr
+
+from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.viz import classes as C
+from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
+from ivos_bench.viz.log import (
+    DEFAULT_BATCH,
+    SequenceTimeline,
+    log_annotation_context,
+    log_images,
+    log_probabilities,
+    log_segmentations,
+)
+from ivos_bench.viz.regions_table import log_region_table
+from ivos_bench.viz.robot_table import log_trajectory_table
+from ivos_bench.viz.runs import (
+    PSEUDO_IGNORED_VALUE,
+    PSEUDO_NEGATIVE_VALUE,
+    PSEUDO_POSITIVE_VALUE,
+    Run,
+    load_run,
+    read_png,
+)
+from ivos_bench.viz.series import log_scores, object_label
+
+_JPEG_MAGIC = b"\xff\xd8\xff"
+#: JPEG quality used when a frame file is not a JPEG and has to be encoded.
+JPEG_QUALITY = 90
+
+
+def _progress(total: int, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="frame", file=sys.stderr, leave=False,
+                disable=not sys.stderr.isatty())
+
+
+def frame_jpeg(path: Path, rgb: np.ndarray | None = None) -> bytes:
+    """The frame as JPEG bytes: the file's own bytes when it is a JPEG, else the decoded
+    image (``rgb``, or the file read with OpenCV) encoded at :data:`JPEG_QUALITY`."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read frame: {exc}", file=path) from exc
+    if data[:3] == _JPEG_MAGIC:
+        return data
+    import cv2
+
+    if rgb is None:
+        bgr = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise InputUnreadable("cannot decode frame image", file=path)
+    else:
+        bgr = cv2.cvtColor(np.asarray(rgb, dtype=np.uint8), cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+    if not ok:
+        raise IvosError("cannot encode frame as JPEG", file=path)
+    return bytes(buf.tobytes())
+
+
+def _timeline(frames: pd.DataFrame, fps: float | None) -> SequenceTimeline:
+    idx = frames["frame_index"].to_numpy(np.int64)
+    times = (frames["timestamp_s"].to_numpy(np.float64) if "timestamp_s" in frames.columns
+             else np.full(idx.shape, np.nan))
+    if np.any(~np.isfinite(times)):
+        if not (fps and fps > 0):
+            raise IvosError("frames have no timestamps and the sequence has no fps")
+        times = np.where(np.isfinite(times), times, idx / float(fps))
+    return SequenceTimeline(idx, times)
+
+
+class ObjectClasses:
+    """Per-sequence object ids (label-map values) -> stable class ids."""
+
+    def __init__(self, objects: pd.DataFrame) -> None:
+        self.class_of: dict[int, int] = {}
+        self.label_of: dict[int, str] = {}
+        self.instances: list[str] = []
+        self.categories: list[str] = []
+        for row in objects.to_dict("records"):
+            oid = int(row["object_id"])
+            inst = row.get("instance")
+            cat = row.get("category")
+            inst = inst if isinstance(inst, str) and inst else None
+            cat = cat if isinstance(cat, str) and cat else None
+            self.class_of[oid] = C.object_class_id(inst, cat, row.get("role"))
+            self.label_of[oid] = object_label(oid, inst)
+            if inst:
+                self.instances.append(inst)
+            if cat:
+                self.categories.append(cat)
+
+    def lut(self, *, void_value: int | None, single_255: bool = False) -> np.ndarray:
+        """A uint16 look-up table over uint8 label values. Unknown ids -> FOREGROUND;
+        ``void_value`` 255 -> VOID (ground truth) unless ``single_255`` maps 255 to the one
+        object of a 0/255 prediction."""
+        lut = np.full(256, C.FOREGROUND, dtype=np.uint16)
+        lut[0] = C.BACKGROUND
+        for oid, cid in self.class_of.items():
+            if 0 < oid < 256:
+                lut[oid] = cid
+        if single_255:
+            only = list(self.class_of.values())
+            lut[255] = only[0] if len(only) == 1 else C.FOREGROUND
+        elif void_value is not None:
+            lut[void_value] = C.VOID
+        return lut
+
+
+def _apply_lut(lut: np.ndarray, labels: np.ndarray, where: str) -> np.ndarray:
+    labels = np.asarray(labels)
+    if labels.ndim != 2:
+        raise IvosError(f"expected a 2-D label map, got shape {labels.shape}", file=where)
+    if labels.dtype != np.uint8:
+        if labels.size and (labels.min() < 0 or labels.max() > 255):
+            raise IvosError("label values must be within 0..255", file=where)
+        labels = labels.astype(np.uint8)
+    return lut[labels]
+
+
+def _by_name(files: dict[str, Path], frame_of: dict[str, int]) -> tuple[list[int], list[Path]]:
+    pairs = sorted((frame_of[n], p) for n, p in files.items() if n in frame_of)
+    return [f for f, _ in pairs], [p for _, p in pairs]
+
+
+def _pseudo_map(values: np.ndarray, path: Path) -> np.ndarray | None:
+    """Discrete pseudo-label PNG -> class ids; None when it holds other values (soft)."""
+    uniq = np.unique(values)
+    if not np.isin(uniq, (PSEUDO_NEGATIVE_VALUE, PSEUDO_POSITIVE_VALUE,
+                          PSEUDO_IGNORED_VALUE)).all():
+        return None
+    lut = np.full(256, C.VOID, dtype=np.uint16)
+    lut[PSEUDO_NEGATIVE_VALUE] = C.PSEUDO_NEGATIVE
+    lut[PSEUDO_POSITIVE_VALUE] = C.PSEUDO_POSITIVE
+    return _apply_lut(lut, values, str(path))
+
+
+def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run: Run,
+             sequence_id: str, frame_of: dict[str, int], objects: ObjectClasses,
+             batch: int) -> RunLayout | None:
+    layout = RunLayout(run.name)
+    pred_frames, pred_files = _by_name(run.prediction_files(sequence_id), frame_of)
+    if pred_frames:
+        # A 0/255 mask (DAVIS results of one object) means that object; else values are ids.
+        lut_ids = objects.lut(void_value=None)
+        lut_single = objects.lut(void_value=None, single_255=True)
+
+        def preds() -> Iterator[np.ndarray]:
+            for f in pred_files:
+                v = read_png(f)
+                single = v.dtype == np.uint8 and bool(np.isin(np.unique(v), (0, 255)).all())
+                yield _apply_lut(lut_single if single else lut_ids, v, str(f))
+        log_segmentations(rec, p.prediction(run.name), timeline, pred_frames, preds(), batch=batch)
+        layout.prediction = True
+    for oid, files in run.probability_files(sequence_id).items():
+        frames, pfiles = _by_name(files, frame_of)
+        if frames:
+            label = objects.label_of.get(oid, object_label(oid, None))
+            log_probabilities(rec, p.probability(run.name, label), timeline, frames,
+                              (read_png(f) for f in pfiles), batch=batch)
+            layout.probabilities.append(label)
+    for pset in run.pseudo_labels_of(sequence_id):
+        frames, pfiles = _by_name(pset.files, frame_of)
+        hard: list[tuple[int, np.ndarray]] = []
+        soft: list[tuple[int, np.ndarray]] = []
+        for f, path in zip(frames, pfiles, strict=True):
+            values = read_png(path)
+            mapped = _pseudo_map(values, path)
+            (hard if mapped is not None else soft).append((f, mapped if mapped is not None
+                                                           else values))
+        unit = rr.escape_entity_path_part(pset.unit_id.replace("/", ":"))
+        if hard:
+            log_segmentations(rec, f"{p.pseudo_labels(run.name)}/{unit}", timeline,
+                              [f for f, _ in hard], [m for _, m in hard], batch=batch)
+            layout.pseudo_labels = True
+        if soft:
+            log_probabilities(rec, f"{p.soft_pseudo_labels(run.name)}/{unit}", timeline,
+                              [f for f, _ in soft], [m for _, m in soft], batch=batch)
+            layout.soft_pseudo_labels = True
+    scores = run.sequence_scores(sequence_id)
+    if not scores.empty:
+        log_scores(rec, p, timeline, run.name, scores)
+        layout.scores = True
+    has_any = (layout.prediction or layout.probabilities or layout.pseudo_labels
+               or layout.soft_pseudo_labels or layout.scores)
+    return layout if has_any else None
+
+
+def _one_row(df: pd.DataFrame, sequence_id: str) -> dict[str, Any]:
+    rows = df[df["sequence_id"] == sequence_id] if "sequence_id" in df.columns else df
+    if rows.empty:
+        raise IvosError(f"no sequence {sequence_id!r} in the index")
+    return dict(rows.iloc[0])
+
+
+def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
+                 runs: Sequence[Run | str | Path] = (), *, polygons: bool = True,
+                 batch: int = DEFAULT_BATCH) -> SequenceLayout:
+    """Log one sequence of an index and the given runs' layers of it to ``rec``.
+
+    Logs the frames (JPEG), the ground truth of annotated frames, the VIA polygons, robot
+    trajectories where the index has them, and per run: predictions, saved probabilities,
+    pseudo-labels (on the teaching sequence) and per-frame scores. Returns what was
+    logged, for :func:`ivos_bench.viz.make_blueprint`.
+    """
+    seq = _one_row(idx.sequences(sequence=sequence_id), sequence_id)
+    frames = idx.frames(sequence=sequence_id)
+    frames = frames[frames["sequence_id"] == sequence_id] if "sequence_id" in frames.columns \
+        else frames
+    frames = frames.sort_values("frame_index", kind="stable").reset_index(drop=True)
+    fps = seq.get("fps")
+    timeline = _timeline(frames, float(fps) if fps is not None and pd.notna(fps) else None)
+    objects = ObjectClasses(idx.objects(sequence=sequence_id))
+    p = paths(sequence_id)
+    layout = SequenceLayout(sequence_id)
+    log_annotation_context(rec, p.root, C.class_table(objects.instances, objects.categories))
+    root = Path(idx.root)
+    bar = _progress(len(frames), sequence_id)
+
+    def jpegs() -> Iterator[bytes]:
+        for rel in frames["file"]:
+            yield frame_jpeg(root / str(rel))
+            bar.update(1)
+    try:
+        log_images(rec, p.image, timeline, frames["frame_index"].to_numpy(np.int64), jpegs(),
+                   batch=batch)
+    finally:
+        bar.close()
+    annotated = frames[frames["annotated"].astype(bool)] if "annotated" in frames.columns \
+        else frames.iloc[0:0]
+    if len(annotated):
+        lut = objects.lut(void_value=255)
+        gt_frames = annotated["frame_index"].to_numpy(np.int64)
+
+        def gts() -> Iterator[np.ndarray]:
+            for f in gt_frames:
+                yield _apply_lut(lut, idx.mask(sequence_id, int(f)), f"{sequence_id} frame {f}")
+        log_segmentations(rec, p.ground_truth, timeline, gt_frames, gts(), batch=batch)
+        layout.ground_truth = True
+    if polygons:
+        layout.polygons = log_region_table(rec, p, timeline, idx.regions(sequence=sequence_id)) > 0
+    layout.robot = log_trajectory_table(rec, p, timeline, _trajectories(idx, sequence_id))
+    frame_of = {str(n): int(f) for n, f in zip(frames["name"], frames["frame_index"], strict=True)}
+    for r in runs:
+        run = r if isinstance(r, Run) else load_run(r)
+        run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, batch)
+        if run_layout is not None:
+            layout.runs.append(run_layout)
+    return layout
+
+
+def _trajectories(idx: Any, sequence_id: str) -> pd.DataFrame | None:
+    getter = getattr(idx, "trajectories", None)
+    return None if getter is None else getter(sequence=sequence_id)
+
+
+def as_runs(runs: Iterable[Run | str | Path]) -> list[Run]:
+    """Open each run folder once (so several sequences share one read of scores)."""
+    out = [r if isinstance(r, Run) else load_run(r) for r in runs]
+    names = [r.name for r in out]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise IvosError(f"two runs are named {', '.join(dupes)}; give the folders distinct names")
+    return out
