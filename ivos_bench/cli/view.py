@@ -1,0 +1,54 @@
+"""``ivos-bench view``: browse sequences, ground truth, runs and trajectories in rerun."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ivos_bench.cli.options import selection_from_kwargs, selection_options
+
+
+@click.command("view")
+@click.argument("index", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@selection_options
+@click.option("--run", "runs", multiple=True,
+              type=click.Path(exists=True, file_okay=False, path_type=Path),
+              help="A RUN_DIR whose predictions, probabilities, pseudo-labels and scores to "
+                   "show (repeatable).")
+@click.option("--save", "save", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write an .rrd file (default when no viewer can be spawned: "
+                   "ivos-view-<selection>.rrd).")
+@click.option("--spawn", is_flag=True, help="Start a native rerun viewer and stream to it.")
+@click.option("--serve", is_flag=True,
+              help="Serve the recording over gRPC from this process until Ctrl-C.")
+@click.option("--no-polygons", is_flag=True, help="Leave out the VIA polygon outlines.")
+def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, serve: bool,
+         no_polygons: bool, **kwargs: Any) -> None:
+    """Show INDEX's selected sequences (and --run results) in the rerun viewer.
+
+    Per sequence: frames, ground truth and VIA polygons, each run's predictions,
+    probabilities, pseudo-labels and per-frame J/F/IoU, and robot joint trajectories,
+    on a `frame` and a `time` timeline, laid out ready to read. See docs/viewer.md.
+    """
+    selection = selection_from_kwargs(kwargs)
+    if sum((save is not None, spawn, serve)) > 1:
+        raise click.UsageError("give at most one of --save, --spawn, --serve")
+    from ivos_bench.viz import recording
+
+    if spawn or serve or (save is None and recording.can_spawn_viewer()):
+        mode = "serve" if serve else "spawn"
+        _, url = recording.stream_recording(index, mode, selection, runs,
+                                            polygons=not no_polygons)
+        if url is None:
+            click.echo("sent to the rerun viewer", err=True)
+            return
+        click.echo(f"serving at {url} (open it with `rerun {url}`); Ctrl-C to stop", err=True)
+        while True:  # the server lives in this process
+            time.sleep(3600)
+    out = save if save is not None else Path(recording.default_rrd_name(selection))
+    path = recording.write_recording(index, out, selection, runs, polygons=not no_polygons)
+    size_mib = path.stat().st_size / 2**20
+    click.echo(f"wrote {path} ({size_mib:.1f} MiB); open it with `rerun {path}`")
