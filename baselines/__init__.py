@@ -1,0 +1,1 @@
+"""Bundled segmenters, registered in the ``ivos_bench.segmenters`` entry-point group."""

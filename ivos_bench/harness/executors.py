@@ -1,0 +1,119 @@
+"""Executors: where units run. All yield :class:`UnitResult` objects as units finish.
+
+- ``InProcessExecutor``: in this process, one unit after the other (``--workers 1``);
+- ``ProcessExecutor``: a local pool of ``workers`` spawned processes;
+- ``DaskExecutor``: tasks on a Dask distributed cluster (``address``), or on a
+  ``LocalCluster`` of ``workers`` single-threaded processes started for the run.
+
+Workers open the index at ``UnitTask.index_path`` themselves; a unit's result does not
+depend on where it runs.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+from ivos_bench.errors import IvosError
+from ivos_bench.harness.units import UnitResult, UnitTask, execute_unit
+
+EXECUTORS = ("local", "dask")
+
+
+class InProcessExecutor:
+    """Run units here, in order; ``idx`` is the index already open in this process."""
+
+    def __init__(self, idx: Any = None) -> None:
+        self.idx = idx
+
+    def run(self, tasks: Sequence[UnitTask],
+            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+        for task in tasks:
+            yield execute_unit(task, self.idx, on_frame)
+
+    def close(self) -> None:
+        pass
+
+
+class ProcessExecutor:
+    """A pool of ``workers`` spawned processes (spawn: safe with torch and threads)."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._pool: cf.ProcessPoolExecutor | None = None
+
+    def run(self, tasks: Sequence[UnitTask],
+            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+        if not tasks:
+            return
+        self._pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
+                                            mp_context=multiprocessing.get_context("spawn"))
+        futures = [self._pool.submit(execute_unit, task) for task in tasks]
+        for future in cf.as_completed(futures):
+            yield future.result()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor:
+    """Units as tasks on Dask distributed (the ``distributed`` extra).
+
+    With ``address`` the cluster must exist (``tcp://host:8786``); without it a
+    ``LocalCluster`` of ``workers`` processes with one thread each is started and stopped.
+    """
+
+    def __init__(self, address: str | None, workers: int) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:
+            raise IvosError("--executor dask needs the 'distributed' package: "
+                            "pip install 'ivos-bench[distributed]'") from exc
+        self._cluster: Any = None
+        try:
+            if address:
+                self.client = Client(address, timeout="20s")
+            else:
+                self._cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
+                                             processes=True, dashboard_address=None)
+                self.client = Client(self._cluster)
+        except OSError as exc:
+            raise IvosError(f"cannot connect to the Dask scheduler at {address}: {exc}") from exc
+
+    def run(self, tasks: Sequence[UnitTask],
+            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+        from distributed import as_completed
+
+        token = uuid.uuid4().hex[:8]
+        futures = [self.client.submit(execute_unit, task, key=f"ivos-unit-{token}-{task.ordinal}",
+                                      pure=False) for task in tasks]
+        try:
+            for future in as_completed(futures):
+                yield future.result()
+        finally:
+            for future in futures:
+                future.cancel()
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def make_executor(kind: str, workers: int = 1, address: str | None = None,
+                  idx: Any = None) -> InProcessExecutor | ProcessExecutor | DaskExecutor:
+    """The executor for ``--executor kind --workers N [--address URL]``."""
+    if kind not in EXECUTORS:
+        raise IvosError(f"unknown executor {kind!r}; known: {', '.join(EXECUTORS)}")
+    if workers < 1:
+        raise IvosError(f"--workers must be at least 1, got {workers}")
+    if kind == "dask":
+        return DaskExecutor(address, workers)
+    if address:
+        raise IvosError("--address is for --executor dask")
+    return InProcessExecutor(idx) if workers == 1 else ProcessExecutor(workers)

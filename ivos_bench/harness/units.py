@@ -1,0 +1,362 @@
+"""Run one teaching unit on a worker: teach, segment, validate, score, encode.
+
+:func:`execute_unit` is what every executor runs (in-process, in a local process pool, or
+as a Dask task). It opens the index itself, builds a fresh segmenter, and returns a
+:class:`UnitResult` holding the encoded files (paths relative to ``RUN_DIR``), the score
+rows and the timings; it never writes ``RUN_DIR`` and never raises for a segmenter's
+failure (the failure is in the result).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import random
+import resource
+import shutil
+import socket
+import sys
+import tempfile
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ivos_bench.errors import IvosError
+from ivos_bench.harness.encode import encode_grey_png, encode_label_png
+from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
+
+#: Quantised probability at and above which a pixel is foreground (p >= 0.5).
+FOREGROUND_Q = 128
+
+#: Columns of a score row (docs/runs.md, ``scores.parquet``).
+SCORE_COLUMNS = ("sequence_id", "split", "frame_index", "name", "object_id", "instance",
+                 "J", "F", "F_precision", "F_recall")
+
+
+@dataclass(frozen=True)
+class UnitTask:
+    """Everything a worker needs to run one unit (picklable)."""
+
+    ordinal: int
+    unit_id: str
+    unit: Any  # ivos_bench.index.protocols.TeachUnit
+    protocol: str
+    index_path: str
+    spec: str
+    params: dict[str, Any]
+    seed: int
+    source_text: str | None = None
+    merge_sequences: frozenset[str] = frozenset()
+    save_probabilities: bool = False
+    save_pseudo_labels: bool = False
+
+
+@dataclass
+class UnitResult:
+    """What a worker sends back. ``files``: (path relative to RUN_DIR, bytes);
+    ``scores``: rows in :data:`SCORE_COLUMNS` order; ``error``: see docs/runs.md."""
+
+    ordinal: int
+    status: str
+    files: list[tuple[str, bytes]] = field(default_factory=list)
+    scores: list[tuple[Any, ...]] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+    peak_rss_mib: float = 0.0
+    worker: str = ""
+    error: dict[str, Any] | None = None
+    frames: int = 0
+
+
+class OutputError(Exception):
+    """A segmenter returned something the harness cannot use."""
+
+
+def unit_seed(run_seed: int, unit_id: str) -> int:
+    """The seed of one unit: a hash of the run's seed and the unit id, in [0, 2**31)."""
+    digest = hashlib.sha256(f"{run_seed}\0{unit_id}".encode()).digest()
+    return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
+
+
+def quantize(out: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
+    """A segmenter's (H, W) output as ``round(255 * p)`` (masks -> 0/255); raises
+    :class:`OutputError` on a wrong shape, dtype, NaN or out-of-range value."""
+    try:
+        arr = np.asarray(out)
+    except Exception as exc:  # e.g. a tensor that needs .detach()
+        raise OutputError(f"output is not an array ({type(out).__name__}: {exc})") from None
+    if arr.shape != shape:
+        raise OutputError(f"output has shape {arr.shape}, expected {shape} (H, W)")
+    kind = arr.dtype.kind
+    if kind == "b":
+        return arr.view(np.uint8) * np.uint8(255)
+    if kind in "iu":
+        hi = int(arr.max()) if arr.size else 0
+        lo = int(arr.min()) if arr.size else 0
+        if lo >= 0 and hi <= 1:
+            return arr.astype(np.uint8) * np.uint8(255)
+        if arr.dtype == np.uint8 and not np.any((arr != 0) & (arr != 255)):
+            return arr.copy()
+        raise OutputError(f"integer output must be a mask of 0/1 or 0/255, got values in "
+                          f"[{lo}, {hi}]")
+    if kind == "f":
+        lo_f = float(arr.min()) if arr.size else 0.0
+        hi_f = float(arr.max()) if arr.size else 0.0
+        if not (np.isfinite(lo_f) and np.isfinite(hi_f)):
+            raise OutputError("output contains NaN or infinite values")
+        if lo_f < -1e-6 or hi_f > 1 + 1e-6:
+            raise OutputError(f"probability output outside [0, 1] (min {lo_f:g}, max {hi_f:g})")
+        scaled = arr.astype(np.float32, copy=False) * np.float32(255.0)
+        np.clip(scaled, 0, 255, out=scaled)
+        return np.rint(scaled).astype(np.uint8)
+    raise OutputError(f"output has dtype {arr.dtype}; expected float probabilities or a "
+                      "bool/integer mask")
+
+
+# One open index per worker process (Dask worker threads share it).
+_INDEXES: dict[str, Any] = {}
+_INDEX_LOCK = threading.Lock()
+
+
+def open_index_cached(path: str) -> Any:
+    """``ivos_bench.open_index(path)``, opened once per process."""
+    with _INDEX_LOCK:
+        if path not in _INDEXES:
+            from ivos_bench import open_index
+
+            _INDEXES[path] = open_index(path)
+        return _INDEXES[path]
+
+
+def _peak_rss_mib() -> float:
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return rss / (1024.0 * 1024.0) if sys.platform == "darwin" else rss / 1024.0
+
+
+def _seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.manual_seed(seed)
+
+
+def _names(idx: Any, sequence_id: str) -> dict[int, str]:
+    frames = idx.frames(sequence=sequence_id)
+    return {int(i): str(n) for i, n in zip(frames["frame_index"], frames["name"], strict=True)}
+
+
+def _sequence_row(idx: Any, sequence_id: str) -> dict[str, Any]:
+    rows = idx.sequences(sequence=sequence_id)
+    if len(rows) == 0:
+        raise IvosError(f"sequence {sequence_id!r} is not in the index", file=idx.path)
+    return {str(k): v for k, v in rows.iloc[0].to_dict().items()}
+
+
+def _object_mask(idx: Any, sequence_id: str, frame_index: int, instance: str | None,
+                 object_ids: Sequence[int] | None) -> NDArray[np.bool_]:
+    """Ground truth of the unit's object in one frame (void counts as background)."""
+    if instance is not None:
+        return np.asarray(idx.instance_mask(sequence_id, frame_index, instance), dtype=bool)
+    labels = np.asarray(idx.mask(sequence_id, frame_index))
+    if object_ids:
+        return np.isin(labels, list(object_ids))
+    return (labels != 0) & (labels != 255)
+
+
+class _Clock:
+    """Accumulates segmenter time per frame."""
+
+    def __init__(self) -> None:
+        self.per_frame: list[float] = []
+
+
+def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
+                  clock: _Clock) -> Iterator[tuple[int, Any]]:
+    """Yield (frame_index, output) for every frame of ``feed``, timing only the segmenter."""
+    seg.begin_sequence(sequence_id, list(feed))
+    if not seg.uses_video_context():
+        for i in feed:
+            image = idx.image(sequence_id, i)
+            t0 = time.perf_counter()
+            out = seg.segment(image)
+            clock.per_frame.append(time.perf_counter() - t0)
+            yield i, out
+        return
+    load_time = [0.0]
+
+    def frames() -> Iterator[np.ndarray]:
+        for i in feed:
+            t0 = time.perf_counter()
+            image = idx.image(sequence_id, i)
+            load_time[0] += time.perf_counter() - t0
+            yield image
+
+    produced = 0
+    gen = iter(seg.segment_video(frames()))
+    while True:
+        load_time[0] = 0.0
+        t0 = time.perf_counter()
+        try:
+            out = next(gen)
+        except StopIteration:
+            break
+        clock.per_frame.append(time.perf_counter() - t0 - load_time[0])
+        if produced >= len(feed):
+            raise OutputError(f"segment_video yielded more than the {len(feed)} frames it got")
+        yield feed[produced], out
+        produced += 1
+    if produced < len(feed):
+        raise OutputError(f"segment_video yielded {produced} results for {len(feed)} frames")
+
+
+def execute_unit(task: UnitTask, idx: Any = None,
+                 on_frame: Callable[[int], None] | None = None) -> UnitResult:
+    """Run ``task``; ``idx`` (an open index) saves opening ``task.index_path``;
+    ``on_frame(n)`` is called as frames are scored (progress)."""
+    from ivos_bench.harness.discovery import resolve
+    from ivos_bench.harness.params import build_config
+    from ivos_bench.metrics import score_masks
+
+    t_start = time.perf_counter()
+    result = UnitResult(task.ordinal, "done", worker=f"{socket.gethostname()}:{os.getpid()}")
+    unit = task.unit
+    where: dict[str, Any] = {"sequence_id": unit.teach_sequence_id, "frame_index": None}
+    work_dir = tempfile.mkdtemp(prefix="ivos-unit-")
+    teach_s = 0.0
+    clock = _Clock()
+    try:
+        if idx is None:
+            idx = open_index_cached(task.index_path)
+        resolved = resolve(task.spec, source_text=task.source_text)
+        cls = resolved.cls
+        config = build_config(cls.Config, task.params, cls.name or task.spec)
+        _seed_everything(task.seed)
+        seg = cls(config)
+        teach_seq = unit.teach_sequence_id
+        teach_frames = [int(i) for i in unit.teach_frames]
+        row = _sequence_row(idx, teach_seq)
+        images = [idx.image(teach_seq, i) for i in teach_frames]
+        masks = None
+        if unit.masks_given:
+            own = next((e.object_ids for e in unit.evaluations if e.sequence_id == teach_seq), None)
+            masks = [_object_mask(idx, teach_seq, i, unit.instance, own) for i in teach_frames]
+        extras: dict[str, Any] = {}
+        if cls.is_oracle:
+            eval_ids = {e.sequence_id: list(e.object_ids) for e in unit.evaluations}
+
+            def oracle(sequence_id: str, frame_index: int) -> NDArray[np.bool_]:
+                return _object_mask(idx, sequence_id, int(frame_index), unit.instance,
+                                    eval_ids.get(sequence_id))
+
+            extras[ORACLE_KEY] = oracle
+        category = row.get("category")
+        info = TeachInfo(protocol=task.protocol, sequence_id=teach_seq,
+                         frame_indices=tuple(teach_frames), instance=unit.instance,
+                         category=None if category is None else str(category),
+                         fps=float(row.get("fps") or 30.0), dataset=str(idx.info.name),
+                         seed=task.seed, work_dir=work_dir, extras=extras)
+        t0 = time.perf_counter()
+        seg.teach(images, masks, info)
+        teach_s = time.perf_counter() - t0
+        del images, masks
+        if task.save_pseudo_labels:
+            result.files += _pseudo_label_files(seg, idx, task, teach_seq, teach_frames)
+        for ev in unit.evaluations:
+            seq = ev.sequence_id
+            where = {"sequence_id": seq, "frame_index": None}
+            names = _names(idx, seq)
+            scored = sorted(int(i) for i in ev.frame_indices)
+            if not scored:
+                continue
+            object_ids = sorted(int(o) for o in ev.object_ids)
+            label = object_ids[0] if object_ids else 1
+            wanted = set(scored)
+            if seg.uses_video_context():
+                skip = set(teach_frames) if seq == teach_seq else set()
+                feed = [i for i in sorted(names) if i <= scored[-1] and i not in skip]
+                missing = wanted - set(feed)
+                if missing:
+                    raise IvosError(f"scored frames {sorted(missing)[:5]} are not frames of "
+                                    f"sequence {seq}")
+            else:
+                feed = scored
+            merge = seq in task.merge_sequences
+            for i, out in _run_sequence(seg, idx, seq, feed, clock):
+                if i not in wanted:
+                    continue
+                where["frame_index"] = i
+                gt_labels = np.asarray(idx.mask(seq, i))
+                q = quantize(out, gt_labels.shape[:2])
+                fg = q >= FOREGROUND_Q
+                name = names[i]
+                if merge:
+                    result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
+                                         encode_grey_png(q)))
+                else:
+                    labels = fg.view(np.uint8) * np.uint8(label)
+                    result.files.append((f"predictions/{seq}/{name}.png",
+                                         encode_label_png(labels)))
+                if task.save_probabilities:
+                    result.files.append((f"probabilities/{seq}/{label}/{name}.png",
+                                         encode_grey_png(q)))
+                void = gt_labels == 255
+                has_void = bool(void.any())
+                for oid in object_ids:
+                    s = score_masks(gt_labels == oid, fg, void if has_void else None)
+                    result.scores.append((seq, str(ev.split), i, name, oid, unit.instance,
+                                          s.J, s.F, s.F_precision, s.F_recall))
+                result.frames += 1
+                if on_frame is not None:
+                    on_frame(1)
+    except Exception as exc:
+        result.status = "failed"
+        message = str(exc)
+        if isinstance(exc, OutputError):
+            frame = where["frame_index"]
+            message = f"sequence {where['sequence_id']}, frame {frame}: {exc}"
+        result.error = {"type": type(exc).__name__, "message": message,
+                        "traceback": traceback.format_exc(), **where}
+        result.files = []
+        result.scores = []
+    finally:
+        shutil.rmtree(work_dir, ignore_errors=True)
+    wall = time.perf_counter() - t_start
+    seg_s = float(sum(clock.per_frame))
+    result.timings = {
+        "teach_s": round(teach_s, 6), "segment_s": round(seg_s, 6),
+        "frames": float(len(clock.per_frame)),
+        "segment_ms_mean": round(1e3 * seg_s / len(clock.per_frame), 4) if clock.per_frame else 0.0,
+        "segment_ms_max": round(1e3 * max(clock.per_frame), 4) if clock.per_frame else 0.0,
+        "harness_s": round(max(0.0, wall - teach_s - seg_s), 6), "wall_s": round(wall, 6)}
+    result.peak_rss_mib = round(_peak_rss_mib(), 2)
+    return result
+
+
+def _pseudo_label_files(seg: Segmenter, idx: Any, task: UnitTask, teach_seq: str,
+                        teach_frames: list[int]) -> list[tuple[str, bytes]]:
+    labels = seg.pseudo_labels()
+    if labels is None:
+        return []
+    labels = list(labels)
+    if len(labels) != len(teach_frames):
+        raise OutputError(f"pseudo_labels() returned {len(labels)} maps for "
+                          f"{len(teach_frames)} teaching frames")
+    names = _names(idx, teach_seq)
+    files = []
+    for i, pl in zip(teach_frames, labels, strict=True):
+        arr = np.asarray(pl)
+        height, width = (int(v) for v in idx.image(teach_seq, i).shape[:2])
+        if arr.shape != (height, width) or arr.dtype != np.uint8:
+            raise OutputError(f"pseudo-label of teaching frame {i} is {arr.dtype} {arr.shape}, "
+                              f"expected uint8 {(height, width)}")
+        if np.any((arr != 0) & (arr != 1) & (arr != 255)):
+            raise OutputError(f"pseudo-label of teaching frame {i} has values other than "
+                              "0, 1 and 255")
+        files.append((f"pseudo_labels/{task.unit_id}/{names[i]}.png", encode_grey_png(arr)))
+    return files
