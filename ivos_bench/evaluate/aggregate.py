@@ -1,0 +1,91 @@
+"""Aggregations of a per-frame scores table: DAVIS, the paper's IVOS mIoU, FBMS P/R/F.
+
+All take the scores table of :mod:`ivos_bench.evaluate.scoring` (one row per scored
+object-frame) and return fractions in [0, 1]; docs/metrics.md gives the definitions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ivos_bench.metrics import statistics
+
+#: The DAVIS global columns, in the order davis2017-evaluation writes them.
+DAVIS_COLUMNS = ["J&F-Mean", "J-Mean", "J-Recall", "J-Decay", "F-Mean", "F-Recall", "F-Decay"]
+#: Columns of :func:`global_table`.
+GLOBAL_COLUMNS = ["Split", "Sequences", "Objects", "Frames", *DAVIS_COLUMNS, "mIoU",
+                  "FBMS-Precision", "FBMS-Recall", "FBMS-F"]
+#: Columns of :func:`per_object_table`.
+PER_OBJECT_COLUMNS = ["Sequence", "Object", "Instance", "Split", "Frames", *DAVIS_COLUMNS]
+ALL = "all"
+
+
+def _split_key(scores: pd.DataFrame) -> pd.Series:
+    return scores["split"].astype("string").fillna("")
+
+
+def per_object_table(scores: pd.DataFrame) -> pd.DataFrame:
+    """One row per (split, sequence, object): J/F mean, recall, decay over its frames in order."""
+    rows = []
+    df = scores.assign(_split=_split_key(scores)).sort_values(
+        ["_split", "sequence_id", "object_id", "frame_index"], kind="stable")
+    for (split, seq, obj), g in df.groupby(["_split", "sequence_id", "object_id"], sort=True):
+        jm, jr, jd = statistics(g["J"].to_numpy())
+        fm, fr, fd = statistics(g["F"].to_numpy())
+        inst = g["instance"].iloc[0]
+        rows.append({"Sequence": seq, "Object": int(str(obj)),
+                     "Instance": None if pd.isna(inst) else str(inst), "Split": split or None,
+                     "Frames": len(g), "J&F-Mean": (jm + fm) / 2, "J-Mean": jm, "J-Recall": jr,
+                     "J-Decay": jd, "F-Mean": fm, "F-Recall": fr, "F-Decay": fd})
+    return pd.DataFrame(rows, columns=PER_OBJECT_COLUMNS)
+
+
+def davis_summary(per_object: pd.DataFrame) -> dict[str, float]:
+    """DAVIS global numbers: each statistic averaged over objects; J&F = (J-Mean + F-Mean) / 2."""
+    if len(per_object) == 0:
+        return {c: math.nan for c in DAVIS_COLUMNS}
+    out = {c: float(per_object[c].mean()) for c in DAVIS_COLUMNS[1:]}
+    out["J&F-Mean"] = (out["J-Mean"] + out["F-Mean"]) / 2
+    return {c: out[c] for c in DAVIS_COLUMNS}
+
+
+def miou(scores: pd.DataFrame) -> float:
+    """The paper's IVOS mIoU: per-frame IoU averaged per sequence, then over sequences."""
+    if len(scores) == 0:
+        return math.nan
+    per_seq = scores.groupby("sequence_id", sort=True)["J"].mean()
+    return float(per_seq.mean())
+
+
+def fbms_prf(scores: pd.DataFrame) -> tuple[float, float, float]:
+    """FBMS-style (precision, recall, F): pixel P and R averaged over object-frames, F from them."""
+    if len(scores) == 0 or "region_precision" not in scores:
+        return math.nan, math.nan, math.nan
+    p = float(scores["region_precision"].mean())
+    r = float(scores["region_recall"].mean())
+    return p, r, (0.0 if p + r == 0 else 2 * p * r / (p + r))
+
+
+def _summary_row(name: str, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, object]:
+    p, r, f = fbms_prf(scores)
+    frames = scores[["sequence_id", "frame_index"]].drop_duplicates()
+    return {"Split": name, "Sequences": int(scores["sequence_id"].nunique()),
+            "Objects": len(per_object), "Frames": len(frames), **davis_summary(per_object),
+            "mIoU": miou(scores), "FBMS-Precision": p, "FBMS-Recall": r, "FBMS-F": f}
+
+
+def global_table(scores: pd.DataFrame) -> pd.DataFrame:
+    """Row ``all`` (every scored object-frame), then one row per split in sorted order."""
+    per_object = per_object_table(scores)
+    rows = [_summary_row(ALL, scores, per_object)]
+    keys = _split_key(scores)
+    obj_split = per_object["Split"].fillna("")
+    for split in sorted(set(keys) - {""}):
+        rows.append(_summary_row(split, scores[keys == split], per_object[obj_split == split]))
+    table = pd.DataFrame(rows, columns=GLOBAL_COLUMNS)
+    for c in GLOBAL_COLUMNS[4:]:
+        table[c] = table[c].astype(np.float64)
+    return table

@@ -1,0 +1,125 @@
+"""EvaluationResult: the per-frame scores of an evaluation, its aggregations and outputs."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ivos_bench.atomic import atomic_dir
+from ivos_bench.evaluate.aggregate import (
+    DAVIS_COLUMNS,
+    fbms_prf,
+    global_table,
+    miou,
+    per_object_table,
+)
+from ivos_bench.evaluate.scoring import sort_scores
+
+GLOBAL_CSV = "global_results.csv"
+PER_SEQUENCE_CSV = "per-sequence_results.csv"
+SCORES_PARQUET = "scores.parquet"
+SUMMARY_JSON = "evaluation.json"
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and math.isnan(v):
+        return None
+    if hasattr(v, "item"):
+        return _clean(v.item())
+    if v is pd.NA:
+        return None
+    return v
+
+
+def _records(df: pd.DataFrame) -> list[dict[str, Any]]:
+    return [{str(k): _clean(v) for k, v in row.items()} for row in df.to_dict(orient="records")]
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """Scores of one evaluation. ``scores``: one row per scored object-frame
+    (``ivos_bench.evaluate.SCORE_COLUMNS``); everything else is derived from it."""
+
+    scores: pd.DataFrame
+    protocol: str | None = None
+    frame_rule: str = ""
+    selection: str = "everything"
+    results_dir: str | None = None
+    index: str | None = None
+    missing: tuple[str, ...] = field(default=())
+
+    @classmethod
+    def from_scores(cls, scores: pd.DataFrame, **kwargs: Any) -> EvaluationResult:
+        """Wrap a scores table (e.g. a run's ``scores.parquet``) to aggregate it."""
+        return cls(sort_scores(scores), **kwargs)
+
+    def per_frame(self) -> pd.DataFrame:
+        """The per-frame scores table (a copy)."""
+        return self.scores.copy()
+
+    def global_table(self) -> pd.DataFrame:
+        """DAVIS global numbers, mIoU and FBMS P/R/F: row ``all`` then one row per split."""
+        return global_table(self.scores)
+
+    def per_sequence(self) -> pd.DataFrame:
+        """DAVIS per-sequence table: one row per (split, sequence, object)."""
+        return per_object_table(self.scores)
+
+    def davis(self) -> dict[str, float]:
+        """The DAVIS global numbers over everything scored (``J&F-Mean`` ... ``F-Decay``)."""
+        row = self.global_table().iloc[0]
+        return {c: float(row[c]) for c in DAVIS_COLUMNS}
+
+    def miou(self, split: str | None = None) -> float:
+        """The paper's mIoU of one split (or of everything scored)."""
+        s = self.scores if split is None else self.scores[self.scores["split"] == split]
+        return miou(s)
+
+    def miou_per_split(self) -> dict[str, float]:
+        """split -> mIoU, for each split scored."""
+        return {str(s): miou(g) for s, g in self.scores.groupby("split", sort=True)}
+
+    def fbms(self) -> tuple[float, float, float]:
+        """FBMS-style (precision, recall, F) over everything scored."""
+        return fbms_prf(self.scores)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Everything but the per-frame rows, JSON-ready (NaN -> None)."""
+        return {"protocol": self.protocol, "frame_rule": self.frame_rule,
+                "selection": self.selection, "results": self.results_dir, "index": self.index,
+                "missing": list(self.missing), "scored_object_frames": len(self.scores),
+                "global": _records(self.global_table()),
+                "per_sequence": _records(self.per_sequence())}
+
+    def to_json(self) -> str:
+        """:meth:`to_dict` as JSON text (sorted keys, 2-space indent, trailing newline)."""
+        return json.dumps(self.to_dict(), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+    def format_table(self) -> str:
+        """The global table as aligned text, 3 decimals (what the CLI prints)."""
+        table = self.global_table()
+        cols = ["Split", "Sequences", "Objects", "Frames", *DAVIS_COLUMNS, "mIoU", "FBMS-F"]
+        return table[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}",
+                                     na_rep="-")
+
+    def write(self, out: str | Path, *, force: bool = False) -> Path:
+        """Write the CSVs, the scores Parquet and the JSON summary into a fresh folder ``out``.
+
+        The folder is built beside ``out`` and moved into place when complete; an existing
+        non-empty ``out`` is refused unless ``force`` (then replaced as a whole).
+        """
+        out = Path(out)
+        with atomic_dir(out, force=force) as tmp:
+            self.global_table().to_csv(tmp / GLOBAL_CSV, index=False, lineterminator="\n")
+            self.per_sequence().to_csv(tmp / PER_SEQUENCE_CSV, index=False, lineterminator="\n")
+            buf = io.BytesIO()
+            self.scores.to_parquet(buf, index=False)
+            (tmp / SCORES_PARQUET).write_bytes(buf.getvalue())
+            (tmp / SUMMARY_JSON).write_text(self.to_json(), encoding="utf-8")
+        return out

@@ -1,0 +1,180 @@
+"""``evaluate_results``: score a results folder against an index under a protocol."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import sys
+from collections.abc import Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.evaluate.result import EvaluationResult
+from ivos_bench.evaluate.results import prediction_path, read_prediction
+from ivos_bench.evaluate.scoring import empty_scores, frame_names, score_sequence, sort_scores
+
+PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
+
+#: Which frames each protocol scores, as printed by ``ivos-bench evaluate``. The frames
+#: themselves come from the protocol plan (``Evaluation.frame_indices``).
+FRAME_RULES = {
+    "hri": "IVOS hri: annotated frames of the evaluated sequences, teaching frames excluded",
+    "unsupervised": "unsupervised: every annotated frame",
+    "semi-supervised": ("DAVIS semi-supervised: annotated frames except the first and the "
+                        "last of each sequence (the first frame's mask is given)"),
+}
+
+
+@dataclass(frozen=True)
+class _Eval:
+    """A picklable ``Evaluation``."""
+
+    sequence_id: str
+    frame_indices: tuple[int, ...]
+    object_ids: tuple[int, ...]
+    split: str | None
+
+
+@dataclass(frozen=True)
+class _Job:
+    sequence_id: str
+    evaluations: tuple[_Eval, ...]
+    names: tuple[tuple[int, str], ...]
+
+
+_worker: dict[str, Any] = {}
+
+
+def _init_worker(idx: Any, results_dir: str, allow_missing: bool, bound_th: float) -> None:
+    if isinstance(idx, str):  # spawned worker: reopen the index by its path
+        from ivos_bench import open_index
+
+        idx = open_index(idx)
+    _worker.update(idx=idx, results_dir=Path(results_dir), allow_missing=allow_missing,
+                   bound_th=bound_th)
+
+
+def _run_job(job: _Job) -> pd.DataFrame:
+    w = _worker
+    results_dir: Path = w["results_dir"]
+    preds: dict[int, NDArray[np.generic] | None] = {}
+    sources: dict[int, str] = {}
+    for fi, name in job.names:
+        path = prediction_path(results_dir, job.sequence_id, name)
+        sources[fi] = str(path)
+        preds[fi] = read_prediction(path) if path.is_file() else None
+    parts = [score_sequence(w["idx"], ev, preds, allow_missing=w["allow_missing"],
+                            sources=sources, bound_th=w["bound_th"]) for ev in job.evaluations]
+    return pd.concat(parts, ignore_index=True) if parts else empty_scores()
+
+
+def _selection(selection: Any) -> Any:
+    from ivos_bench.index.selection import Selection
+
+    if selection is None:
+        return Selection()
+    if isinstance(selection, Mapping):
+        return Selection.from_mapping(selection)
+    return selection
+
+
+def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
+    by_seq: dict[str, list[_Eval]] = {}
+    for ev in evaluations:
+        e = _Eval(str(ev.sequence_id), tuple(int(i) for i in ev.frame_indices),
+                  tuple(int(k) for k in ev.object_ids), None if ev.split is None else str(ev.split))
+        by_seq.setdefault(e.sequence_id, []).append(e)
+    jobs = []
+    for seq in sorted(by_seq):
+        names = frame_names(idx, seq)
+        wanted = sorted({i for e in by_seq[seq] for i in e.frame_indices})
+        lost = [i for i in wanted if i not in names]
+        if lost:
+            raise IvosError(f"the protocol plan scores frame(s) {lost[:5]} that sequence {seq!r} "
+                            "does not have in the index")
+        jobs.append(_Job(seq, tuple(by_seq[seq]), tuple((i, names[i]) for i in wanted)))
+    return jobs
+
+
+def _missing(results_dir: Path, jobs: Sequence[_Job]) -> list[str]:
+    return [str(prediction_path(results_dir, j.sequence_id, name).relative_to(results_dir))
+            for j in jobs for _, name in j.names
+            if not prediction_path(results_dir, j.sequence_id, name).is_file()]
+
+
+def _progress(total: int, enabled: bool | None) -> Any:
+    from tqdm import tqdm
+
+    disable = not sys.stderr.isatty() if enabled is None else not enabled
+    return tqdm(total=total, desc="evaluate", unit="seq", file=sys.stderr, disable=disable)
+
+
+def _pool_context() -> Any:
+    # fork shares the opened index with the workers; elsewhere they reopen it by path
+    return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+
+
+def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection: Any = None,
+                     workers: int = 1, allow_missing: bool = False, *, bound_th: float = 0.008,
+                     progress: bool | None = None) -> EvaluationResult:
+    """Score the results folder ``results_dir`` (``<sequence_id>/<name>.png``) against ``idx``.
+
+    ``idx``: an ``Index`` or its path; ``protocol``: one of :data:`PROTOCOLS`, whose plan
+    (``ivos_bench.index.protocols.plan``) decides the scored sequences, frames and
+    objects; ``selection``: a ``Selection``, a mapping of selection keywords, or None.
+    Missing predictions raise an IvosError listing them unless ``allow_missing`` (then
+    they score as empty and are listed in ``result.missing``). ``workers`` > 1 scores
+    sequences in that many processes; the numbers do not depend on it.
+    """
+    from ivos_bench.index.protocols import plan
+
+    if protocol not in PROTOCOLS:
+        raise IvosError(f"unknown protocol {protocol!r}; choose one of {', '.join(PROTOCOLS)}")
+    if workers < 1:
+        raise IvosError(f"workers must be at least 1, got {workers}")
+    if isinstance(idx, (str, Path)):
+        from ivos_bench import open_index
+
+        idx = open_index(idx)
+    results = Path(results_dir)
+    if not results.is_dir():
+        raise InputUnreadable("results folder not found", file=results)
+    sel = _selection(selection)
+    units = plan(idx, protocol, sel)
+    jobs = _jobs(idx, (ev for unit in units for ev in unit.evaluations))
+    if not jobs:
+        raise IvosError(f"the {protocol} protocol scores nothing in the selection "
+                        f"({sel.describe()})")
+    missing = _missing(results, jobs)
+    if missing and not allow_missing:
+        shown = "\n  ".join(missing[:20])
+        more = f"\n  ... and {len(missing) - 20} more" if len(missing) > 20 else ""
+        raise IvosError(f"{len(missing)} prediction(s) missing (use --allow-missing to score "
+                        f"them as empty):\n  {shown}{more}", file=results)
+    init = (idx, str(results), allow_missing, bound_th)
+    parts: list[pd.DataFrame] = []
+    with _progress(len(jobs), progress) as bar:
+        if workers == 1 or len(jobs) == 1:
+            _init_worker(*init)
+            for job in jobs:
+                parts.append(_run_job(job))
+                bar.update(1)
+        else:
+            ctx = _pool_context()
+            if ctx.get_start_method() != "fork":
+                init = (str(idx.path), *init[1:])
+            with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx,
+                                     initializer=_init_worker, initargs=init) as pool:
+                for part in pool.map(_run_job, jobs, chunksize=1):
+                    parts.append(part)
+                    bar.update(1)
+    scores = sort_scores(pd.concat(parts, ignore_index=True))
+    return EvaluationResult(scores, protocol=protocol, frame_rule=FRAME_RULES[protocol],
+                            selection=sel.describe(), results_dir=str(results),
+                            index=str(getattr(idx, "path", "")) or None, missing=tuple(missing))

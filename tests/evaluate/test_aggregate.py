@@ -1,0 +1,84 @@
+"""DAVIS, mIoU and FBMS aggregations on hand-computed tables; EvaluationResult outputs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from ivos_bench.errors import IvosError
+from ivos_bench.evaluate import DAVIS_COLUMNS, EvaluationResult, global_table, per_object_table
+
+
+def _scores() -> pd.DataFrame:
+    rows = []
+
+    def add(seq: str, split: str, obj: int, js: list[float], fs: list[float]) -> None:
+        for i, (j, f) in enumerate(zip(js, fs, strict=True)):
+            rows.append({"sequence_id": seq, "split": split, "frame_index": i, "name": f"{i:05d}",
+                         "object_id": obj, "instance": None, "J": j, "F": f, "F_precision": f,
+                         "F_recall": f, "region_precision": 1.0, "region_recall": 0.5})
+
+    add("A", "scale", 1, [1.0, 0.5, 0.0, 0.5], [1.0, 1.0, 0.0, 0.0])
+    add("A", "scale", 2, [0.2, 0.2], [0.4, 0.4])
+    add("B", "rotation", 1, [0.9, 0.9, 0.9], [0.6, 0.6, 0.6])
+    return pd.DataFrame(rows).sample(frac=1.0, random_state=3)  # order must not matter
+
+
+def test_per_object_statistics() -> None:
+    t = per_object_table(_scores()).set_index(["Sequence", "Object"])
+    a1 = t.loc[("A", 1)]
+    assert (a1["J-Mean"], a1["J-Recall"], a1["J-Decay"]) == pytest.approx((0.5, 0.25, 0.5))
+    assert (a1["F-Mean"], a1["F-Recall"], a1["F-Decay"]) == pytest.approx((0.5, 0.5, 1.0))
+    assert a1["J&F-Mean"] == pytest.approx(0.5)
+    assert t.loc[("A", 2), "J-Decay"] == pytest.approx(0.0)
+    assert t.loc[("B", 1), "Frames"] == 3
+
+
+def test_davis_averages_objects_and_miou_averages_sequences() -> None:
+    g = global_table(_scores()).set_index("Split")
+    assert list(g.index) == ["all", "rotation", "scale"]
+    assert g.loc["all", "J-Mean"] == pytest.approx(1.6 / 3)  # per object, not per frame (5.1/9)
+    assert g.loc["all", "F-Mean"] == pytest.approx(0.5)
+    assert g.loc["all", "J&F-Mean"] == pytest.approx((1.6 / 3 + 0.5) / 2)
+    assert g.loc["scale", "J-Mean"] == pytest.approx(0.35)
+    assert g.loc["scale", "mIoU"] == pytest.approx(0.4)  # (2.0 + 0.4) / 6 frames of sequence A
+    assert g.loc["rotation", "mIoU"] == pytest.approx(0.9)
+    assert g.loc["all", "mIoU"] == pytest.approx(0.65)
+    assert (g.loc["all", "FBMS-Precision"], g.loc["all", "FBMS-Recall"],
+            g.loc["all", "FBMS-F"]) == pytest.approx((1.0, 0.5, 2 / 3))
+    assert (g.loc["scale", "Sequences"], g.loc["scale", "Objects"], g.loc["scale", "Frames"]) == (
+        1, 2, 4)
+
+
+def test_result_accessors_and_outputs(tmp_path: Path) -> None:
+    res = EvaluationResult.from_scores(_scores(), protocol="hri", frame_rule="rule")
+    assert res.miou_per_split() == pytest.approx({"rotation": 0.9, "scale": 0.4})
+    assert res.miou("scale") == pytest.approx(0.4)
+    assert res.davis()["J-Mean"] == pytest.approx(1.6 / 3)
+    out = res.write(tmp_path / "out")
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["evaluation.json", "global_results.csv", "per-sequence_results.csv",
+                     "scores.parquet"]
+    g = pd.read_csv(out / "global_results.csv")
+    assert list(g.columns[4:11]) == DAVIS_COLUMNS
+    assert g.loc[0, "J-Mean"] == pytest.approx(1.6 / 3, abs=1e-15)  # full precision on disk
+    back = pd.read_parquet(out / "scores.parquet")
+    pd.testing.assert_frame_equal(back, res.per_frame())
+    summary = json.loads((out / "evaluation.json").read_text())
+    assert summary["global"][0]["Split"] == "all" and summary["protocol"] == "hri"
+    first = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(IvosError, match="not empty"):
+        res.write(out)
+    res.write(out, force=True)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == first  # same inputs, same bytes
+    assert "J&F-Mean" in res.format_table()
+
+
+def test_empty_table_aggregates_to_nan_not_errors() -> None:
+    res = EvaluationResult.from_scores(_scores().iloc[0:0])
+    g = res.global_table()
+    assert list(g["Split"]) == ["all"] and pd.isna(g.loc[0, "J-Mean"])
+    json.loads(res.to_json())

@@ -1,0 +1,83 @@
+"""score_sequence: per-frame rows from the index's ground truth and in-memory predictions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from evaluate_fakes import FakeEvaluation, FakeIndex, moving_square_masks
+
+from ivos_bench.errors import IvosError
+from ivos_bench.evaluate import SCORE_COLUMNS, score_sequence
+from ivos_bench.metrics import score_label_maps
+
+
+def _two_object_index() -> FakeIndex:
+    gt = moving_square_masks(6)
+    gt[:, 14:20, 20:28] = 2
+    gt[:, 0, :] = 255
+    return FakeIndex({"tasks/pouring/robot/s01": (gt, {1: "bottle3", 2: "mug12"})})
+
+
+def test_rows_are_per_object_frame_and_match_the_metrics() -> None:
+    idx = _two_object_index()
+    seq = "tasks/pouring/robot/s01"
+    gt = idx.data[seq][0]
+    preds = {i: np.roll(gt[i], 1, axis=1) for i in range(6)}
+    preds = {i: np.where(p == 255, 0, p).astype(np.uint8) for i, p in preds.items()}
+    ev = FakeEvaluation(seq, (1, 2, 4), (2, 1), "tasks")
+    df = score_sequence(idx, ev, preds)
+    assert list(df.columns) == list(SCORE_COLUMNS)
+    assert list(zip(df["object_id"], df["frame_index"], strict=True)) == [
+        (1, 1), (1, 2), (1, 4), (2, 1), (2, 2), (2, 4)]
+    assert list(df["instance"]) == ["bottle3"] * 3 + ["mug12"] * 3
+    assert list(df["name"][:3]) == ["00001", "00002", "00004"]
+    assert set(df["split"]) == {"tasks"}
+    assert df["frame_index"].dtype == np.int64 and df["J"].dtype == np.float64
+    for row in df.itertuples():
+        s = score_label_maps(gt[row.frame_index], preds[row.frame_index], [row.object_id])[0]
+        assert (row.J, row.F, row.F_precision, row.F_recall) == (
+            s.J, s.F, s.F_precision, s.F_recall)
+    assert 0 < df["J"].min() < 1
+
+
+def test_missing_predictions_are_listed_or_scored_empty() -> None:
+    idx = FakeIndex({"bear": (moving_square_masks(5), {1: None})})
+    ev = FakeEvaluation("bear", (0, 1, 2, 3), (1,), "val")
+    preds = {0: idx.mask("bear", 0), 2: idx.mask("bear", 2)}
+    with pytest.raises(IvosError, match=r"2 scored frame.*00001, 00003"):
+        score_sequence(idx, ev, preds)
+    df = score_sequence(idx, ev, preds, allow_missing=True)
+    assert list(df["J"]) == [1.0, 0.0, 1.0, 0.0]
+    assert list(df["F"]) == [1.0, 0.0, 1.0, 0.0]
+    assert df["instance"].isna().all()
+
+
+def test_binary_0_255_prediction_is_the_single_object() -> None:
+    idx = FakeIndex({"bear": (moving_square_masks(3), {1: None})})
+    ev = FakeEvaluation("bear", (0, 1, 2), (1,), None)
+    preds = {i: (idx.mask("bear", i) * 255).astype(np.uint8) for i in range(3)}
+    df = score_sequence(idx, ev, preds)
+    assert list(df["J"]) == [1.0, 1.0, 1.0]
+    assert df["split"].isna().all()
+
+
+def test_unknown_id_and_size_mismatch_name_the_file() -> None:
+    idx = FakeIndex({"bear": (moving_square_masks(2), {1: None})})
+    ev = FakeEvaluation("bear", (0, 1), (1,), "val")
+    bad = idx.mask("bear", 0).copy()
+    bad[0, 0] = 3
+    with pytest.raises(IvosError, match=r"res/bear/00000\.png.*\[3\]"):
+        score_sequence(idx, ev, {0: bad, 1: bad}, sources={0: "res/bear/00000.png"})
+    with pytest.raises(IvosError, match=r"res/bear/00001\.png.*32x23"):
+        score_sequence(idx, ev, {0: idx.mask("bear", 0), 1: np.zeros((23, 32), np.uint8)},
+                       sources={1: "res/bear/00001.png"})
+    with pytest.raises(IvosError, match="no object id"):
+        score_sequence(idx, FakeEvaluation("bear", (0,), (2,), "val"), {0: bad})
+
+
+def test_empty_frame_list_gives_typed_empty_table() -> None:
+    idx = FakeIndex({"bear": (moving_square_masks(2), {1: None})})
+    df = score_sequence(idx, FakeEvaluation("bear", (), (1,), "val"), {})
+    assert len(df) == 0 and list(df.columns) == list(SCORE_COLUMNS)
+    assert isinstance(df, pd.DataFrame)
