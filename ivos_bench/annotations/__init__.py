@@ -17,6 +17,7 @@ from ivos_bench.annotations.model import (
     ViaFile,
     ViaProject,
 )
+from ivos_bench.annotations.raster import polygon_mask, shape_mask
 from ivos_bench.annotations.schema import CATEGORIES
 from ivos_bench.annotations.via_read import ReadIssue, parse_via, read_via
 from ivos_bench.annotations.via_write import render_via, write_via
@@ -33,7 +34,9 @@ __all__ = [
     "ViaFile",
     "ViaProject",
     "parse_via",
+    "polygon_mask",
     "read_via",
     "render_via",
+    "shape_mask",
     "write_via",
 ]
