@@ -20,6 +20,8 @@ from ivos_bench.errors import IvosError
 VERBS: dict[str, tuple[str, str]] = {
     "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
     "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
+    "segmenters": ("ivos_bench.cli.segmenters:segmenters", "List installed segmenters."),
+    "run": ("ivos_bench.cli.run:run", "Run a segmenter under a protocol into RUN_DIR."),
     "view": ("ivos_bench.cli.view:view", "Browse sequences, ground truth, runs and trajectories in rerun."),
 }
 

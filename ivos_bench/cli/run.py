@@ -1,0 +1,64 @@
+"""``ivos-bench run``: run a segmenter under a benchmark protocol (docs/runs.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from ivos_bench.cli.options import selection_from_kwargs, selection_options
+
+
+@click.command("run")
+@click.argument("index", type=click.Path(exists=True, file_okay=False))
+@click.option("--segmenter", "spec", required=True, metavar="SPEC",
+              help="Entry-point name (see `ivos-bench segmenters`), module:Class, or "
+                   "path/to/file.py:Class.")
+@click.option("--protocol", required=True, type=click.Choice(["hri", "unsupervised",
+                                                             "semi-supervised"]),
+              help="Benchmark protocol (docs/protocols.md).")
+@selection_options
+@click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="RUN_DIR to write (docs/runs.md).")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Parallel units (local processes, or LocalCluster workers for dask).")
+@click.option("--executor", type=click.Choice(["local", "dask"]), default="local",
+              show_default=True, help="Where units run.")
+@click.option("--address", metavar="URL", help="Dask scheduler, e.g. tcp://host:8786 "
+              "(without it, --executor dask starts a LocalCluster).")
+@click.option("--worker-index", metavar="PATH",
+              help="The index path as the workers see it (default: INDEX, absolute).")
+@click.option("--param", "params", multiple=True, metavar="KEY=VALUE",
+              help="Segmenter parameter (repeatable; `ivos-bench segmenters --verbose`).")
+@click.option("--resume", is_flag=True, help="Finish an interrupted or failed run in RUN_DIR.")
+@click.option("--force", is_flag=True, help="Replace an existing run in RUN_DIR.")
+@click.option("--save-probabilities", is_flag=True,
+              help="Also write probabilities/<seq>/<object_id>/<name>.png (0-255).")
+@click.option("--save-pseudo-labels", is_flag=True,
+              help="Also write the segmenter's pseudo-labels of the teaching frames.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Run seed.")
+def run(index: str, spec: str, protocol: str, out_dir: str, workers: int, executor: str,
+        address: str | None, worker_index: str | None, params: tuple[str, ...], resume: bool,
+        force: bool, save_probabilities: bool, save_pseudo_labels: bool, seed: int,
+        **kwargs: Any) -> None:
+    """Run segmenter SPEC on INDEX under --protocol and write predictions, scores.parquet
+    and run.json to RUN_DIR. Exit code 1 when a unit failed (the run still finishes)."""
+    from ivos_bench.errors import IvosError
+    from ivos_bench.harness import parse_param_args, run_segmenter
+
+    selection = selection_from_kwargs(kwargs)
+    result = run_segmenter(index, spec, protocol, out_dir, selection=selection,
+                           params=parse_param_args(params), workers=workers, executor=executor,
+                           address=address, worker_index=worker_index, resume=resume,
+                           force=force, save_probabilities=save_probabilities,
+                           save_pseudo_labels=save_pseudo_labels, seed=seed,
+                           log=lambda m: click.echo(m, err=True))
+    table = result.per_split
+    for row in table.itertuples(index=False):
+        click.echo(f"{row.split}: mIoU {100 * row.mIoU:.1f}  J&F {100 * row[4]:.1f}  "
+                   f"({row.objects} objects, {row.frames} frames)")
+    click.echo(f"wrote {result.run_dir}")
+    if not result.ok:
+        names = ", ".join(f["unit"] for f in result.failures)
+        raise IvosError(f"{len(result.failures)} unit(s) failed: {names} (tracebacks in "
+                        f"{result.run_dir / 'run.json'}; --resume reruns them)")
