@@ -1,0 +1,75 @@
+"""``ivos-bench evaluate``: score a results folder (or a submission zip) against an index."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ivos_bench.cli.options import selection_from_kwargs, selection_options
+
+_PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
+
+
+@click.command("evaluate")
+@click.argument("index", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.option("--results", "results", type=click.Path(file_okay=False, path_type=Path),
+              default=None, help="Results folder: <sequence_id>/<name>.png label maps.")
+@click.option("--submission", "submission", type=click.Path(dir_okay=False, path_type=Path),
+              default=None, help="A submission zip to extract safely and score instead.")
+@click.option("--protocol", type=click.Choice(_PROTOCOLS), required=True,
+              help="Which frames and objects are scored (docs/metrics.md).")
+@selection_options
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path),
+              default=None, help="Write global/per-sequence CSVs, scores.parquet and "
+                                 "evaluation.json into this new folder.")
+@click.option("--force", is_flag=True, help="Replace a non-empty --output folder.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON instead.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Processes scoring sequences in parallel (same numbers for any count).")
+@click.option("--allow-missing", is_flag=True,
+              help="Score missing predictions as empty masks instead of failing.")
+def evaluate(index: Path, results: Path | None, submission: Path | None, protocol: str,
+             output: Path | None, force: bool, as_json: bool, workers: int,
+             allow_missing: bool, **kwargs: Any) -> None:
+    """Score predicted masks against INDEX with DAVIS J/F, the IVOS mIoU and FBMS P/R/F.
+
+    Prints the rule that chose the scored frames and a table (row `all`, then one row per
+    split); -o writes the tables and the per-frame scores.
+    """
+    selection = selection_from_kwargs(kwargs)
+    if (results is None) == (submission is None):
+        raise click.UsageError("give exactly one of --results DIR and --submission ZIP")
+    from ivos_bench.evaluate import evaluate_results
+
+    tmp: Path | None = None
+    try:
+        if submission is not None:
+            from ivos_bench.submission import extract_submission
+
+            tmp = Path(tempfile.mkdtemp(prefix="ivos-submission-"))
+            results = extract_submission(submission, tmp / "extracted")
+        assert results is not None
+        res = evaluate_results(index, results, protocol, selection, workers=workers,
+                               allow_missing=allow_missing)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if output is not None:
+        res.write(output, force=force)
+    where = str(submission) if submission is not None else str(results)
+    click.echo(f"frames scored: {res.frame_rule}", err=True)
+    click.echo(f"{len(res.scores)} object-frames of {res.scores['sequence_id'].nunique()} "
+               f"sequence(s) from {where}", err=True)
+    if res.missing:
+        click.echo(f"warning: {len(res.missing)} missing prediction(s) scored as empty",
+                   err=True)
+    if as_json:
+        click.echo(res.to_json(), nl=False)
+    else:
+        click.echo(res.format_table())
+    if output is not None:
+        click.echo(f"wrote {output}", err=True)
