@@ -104,7 +104,7 @@ def dis_flow(frame0: np.ndarray, frame1: np.ndarray, preset: str = "fast") -> np
     DIS; float32 (H, W, 2) in pixels: ``frame0[y, x]`` moves to ``(x + u, y + v)``."""
     if frame0.shape[:2] != frame1.shape[:2]:
         raise ValueError(f"frames differ in size: {frame0.shape[:2]} vs {frame1.shape[:2]}")
-    dis = cv2.DISOpticalFlow_create(_PRESETS[preset])
+    dis = cv2.DISOpticalFlow_create(_PRESETS[preset])  # type: ignore[attr-defined,unused-ignore]
     flow = dis.calc(_gray(frame0), _gray(frame1), None)
     return np.asarray(flow, dtype=np.float32)
 

@@ -33,9 +33,9 @@ def skin_mask(frame: np.ndarray, min_area_fraction: float = 0.002, grow: int = 2
     ycrcb = cv2.cvtColor(np.ascontiguousarray(frame, dtype=np.uint8), cv2.COLOR_RGB2YCrCb)
     cr, cb = ycrcb[..., 1], ycrcb[..., 2]
     raw = ((cr >= CR_RANGE[0]) & (cr <= CR_RANGE[1]) & (cb >= CB_RANGE[0]) & (cb <= CB_RANGE[1]))
-    raw = cv2.morphologyEx(raw.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
-    min_area = max(1, int(round(min_area_fraction * raw.size)))
+    opened = cv2.morphologyEx(raw.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    min_area = max(1, round(min_area_fraction * opened.size))
     keep = np.zeros(n, bool)
     keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= min_area
     mask = keep[labels]
@@ -64,4 +64,4 @@ def load_human_segmenter(spec: str) -> HumanSegmenter:
         raise IvosError(f"human_segmenter {spec!r} cannot be loaded: {exc}") from exc
     if not callable(fn):
         raise IvosError(f"human_segmenter {spec!r} is not callable")
-    return fn  # type: ignore[no-any-return]
+    return fn

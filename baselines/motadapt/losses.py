@@ -37,7 +37,8 @@ def bootstrapped_bce(logits: torch.Tensor, target: torch.Tensor, valid: torch.Te
     return torch.stack(per_image).mean()
 
 
-def bootstrapped_ce(logits: torch.Tensor, labels: torch.Tensor, fraction: float = 0.25) -> torch.Tensor:
+def bootstrapped_ce(logits: torch.Tensor, labels: torch.Tensor,
+                    fraction: float = 0.25) -> torch.Tensor:
     """Bootstrapped cross-entropy against hard ``labels`` (N, H, W): 0 background,
     1 foreground, 255 ignored."""
     valid = labels != IGNORE

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from baselines.motadapt.flow import dis_flow, flow_to_color, frame_flows, make_colorwheel
@@ -63,6 +63,7 @@ def test_non_finite_is_black_and_bad_shape_rejected() -> None:
 @settings(max_examples=50, deadline=None)
 @given(st.floats(-50, 50), st.floats(-50, 50), st.floats(0.1, 10))
 def test_scale_invariance_of_direction(u: float, v: float, k: float) -> None:
+    assume(u * u + v * v > 0.01)  # far above the 1e-5 guard of the normalisation
     flow = np.array([[[u, v], [0, 0]]], np.float64)
     a = flow_to_color(flow)
     b = flow_to_color(flow * k)
@@ -72,10 +73,10 @@ def test_scale_invariance_of_direction(u: float, v: float, k: float) -> None:
 
 def test_dis_flow_recovers_a_shift() -> None:
     rng = np.random.default_rng(0)
-    base = rng.integers(0, 255, (80, 100), dtype=np.uint8)
     import cv2
 
-    base = cv2.GaussianBlur(base, (7, 7), 2)
+    noise = rng.integers(0, 255, (80, 100), dtype=np.uint8)
+    base = np.asarray(cv2.GaussianBlur(noise, (7, 7), 2), np.uint8)
     shifted = np.roll(base, 3, axis=1)  # content moves 3 px right
     flow = dis_flow(base, shifted, preset="medium")
     u = np.median(flow[20:60, 20:80, 0])

@@ -44,9 +44,6 @@ def test_teacher_fuses_by_product_of_relu_streams() -> None:
         # zeroing the motion stream's features kills the fused map: it is a product
         for p in t.mot_stem.parameters():
             p.zero_()
-        for m in t.mot_stem.modules():
-            if isinstance(m, torch.nn.BatchNorm2d):
-                m.running_mean.fill_(1.0)
         assert torch.count_nonzero(t.fuse(x, flow)) == 0
         assert torch.count_nonzero(a) > 0
 

@@ -1,0 +1,113 @@
+"""Inference and online adaptation: teacher probabilities, pseudo-label targets, and
+fine-tuning the student on the teaching frames (Adam, bootstrapped cross-entropy)."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+import torch
+
+from baselines.motadapt.flow import flow_to_color, frame_flows
+from baselines.motadapt.losses import bootstrapped_bce
+from baselines.motadapt.nets import Student, Teacher
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    """``auto``: CUDA when present, else CPU; otherwise the named torch device."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _resize(img: np.ndarray, max_side: int) -> np.ndarray:
+    h, w = img.shape[:2]
+    if max_side <= 0 or max(h, w) <= max_side:
+        return img
+    s = max_side / max(h, w)
+    size = (max(1, round(w * s)), max(1, round(h * s)))
+    return cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+
+
+def to_tensor(images: Sequence[np.ndarray], device: torch.device) -> torch.Tensor:
+    """uint8 (H, W, 3) images -> float (N, 3, H, W) tensor of 0..255 values."""
+    arr = np.stack([np.asarray(i, dtype=np.uint8) for i in images])
+    return torch.from_numpy(arr).to(device).permute(0, 3, 1, 2).float()
+
+
+def _check_frame(frame: np.ndarray) -> None:
+    if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:
+        raise ValueError(f"frames must be uint8 (H, W, 3) RGB, got {frame.dtype} {frame.shape}")
+
+
+def _to_size(prob: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    if prob.shape == tuple(shape[:2]):
+        return prob
+    return cv2.resize(prob, (shape[1], shape[0]), interpolation=cv2.INTER_LINEAR)
+
+
+@torch.no_grad()
+def student_prob(student: Student, frame: np.ndarray, device: torch.device,
+                 max_side: int = 0) -> np.ndarray:
+    """Foreground probability float32 (H, W) of one RGB frame."""
+    _check_frame(frame)
+    small = _resize(frame, max_side)
+    logits = student(to_tensor([small], device))[0]
+    return _to_size(torch.sigmoid(logits).cpu().numpy().astype(np.float32), frame.shape)
+
+
+@torch.no_grad()
+def teacher_prob(teacher: Teacher, frame: np.ndarray, flow: np.ndarray, device: torch.device,
+                 max_side: int = 0) -> np.ndarray:
+    """Foreground probability float32 (H, W) of ``frame`` given its motion ``flow`` (H, W, 2)."""
+    _check_frame(frame)
+    small = _resize(frame, max_side)
+    if small.shape[:2] != flow.shape[:2]:
+        s = small.shape[1] / flow.shape[1]
+        flow = cv2.resize(flow, (small.shape[1], small.shape[0]), interpolation=cv2.INTER_AREA) * s
+    logits = teacher(to_tensor([small], device), to_tensor([flow_to_color(flow)], device))[0]
+    return _to_size(torch.sigmoid(logits).cpu().numpy().astype(np.float32), frame.shape)
+
+
+def teacher_probs(teacher: Teacher, frames: Sequence[np.ndarray], device: torch.device,
+                  flow_preset: str = "fast", max_side: int = 0) -> list[np.ndarray]:
+    """Teacher probabilities of consecutive ``frames`` (flow between neighbours)."""
+    small = [_resize(f, max_side) for f in frames]
+    flows = frame_flows(small, flow_preset)
+    return [teacher_prob(teacher, f, fl, device, max_side)
+            for f, fl in zip(frames, flows, strict=True)]
+
+
+def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence[np.ndarray],
+                  valids: Sequence[np.ndarray], *, steps: int, lr: float, seed: int,
+                  device: torch.device, max_side: int = 0) -> tuple[Student, list[float]]:
+    """A copy of ``base`` fine-tuned on ``frames`` against soft ``targets`` (float (H, W) in
+    [0, 1]) where ``valids`` (bool (H, W)) holds: ``steps`` Adam steps of learning rate
+    ``lr`` on all frames at once, batch-norm statistics frozen. Returns the adapted
+    network (eval mode) and the loss before each step."""
+    torch.manual_seed(seed)
+    student = copy.deepcopy(base).to(device).eval()
+    if steps <= 0 or not frames:
+        return student, []
+    imgs = [_resize(f, max_side) for f in frames]
+    hw = imgs[0].shape[:2]
+    if any(i.shape[:2] != hw for i in imgs):
+        raise ValueError("teaching frames differ in size")
+    size, near = (hw[1], hw[0]), cv2.INTER_NEAREST
+    tgt = np.stack([cv2.resize(t.astype(np.float32), size, interpolation=near) for t in targets])
+    val = np.stack([cv2.resize(v.astype(np.uint8), size, interpolation=near)
+                    for v in valids]).astype(bool)
+    x = to_tensor(imgs, device)
+    t = torch.from_numpy(tgt).to(device)
+    v = torch.from_numpy(val).to(device)
+    opt = torch.optim.Adam(student.parameters(), lr=lr)
+    losses: list[float] = []
+    for _ in range(steps):
+        opt.zero_grad(set_to_none=True)
+        loss = bootstrapped_bce(student(x), t, v)
+        losses.append(float(loss.detach()))
+        loss.backward()
+        opt.step()
+    return student.eval(), losses

@@ -1,0 +1,238 @@
+"""The registered MotAdapt segmenters: ``baseline``, ``teacher``, ``motadapt-continuous``
+(MotAdapt-1) and ``motadapt-discrete`` (MotAdapt-2). docs/motadapt.md has the details."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ivos_bench.errors import IvosError
+from ivos_bench.segmenter import Segmenter, TeachInfo
+
+#: Adaptation learning rate per network preset when ``lr`` is 0 (docs/motadapt.md: the
+#: paper's 1e-5 barely moves the small lite network in 15 steps).
+PRESET_LR = {"lite": 1e-3, "paper": 1e-5}
+
+
+@dataclass
+class BaselineConfig:
+    """``weights``: student weights file ('' = bundled ``config`` weights); ``config``:
+    lite|paper; ``device``: auto|cpu|cuda; ``threads``: torch CPU threads (0 = leave as is);
+    ``max_side``: process frames at most this many pixels on their long side (0 = native)."""
+
+    weights: str = ""
+    config: str = "lite"
+    device: str = "auto"
+    threads: int = 0
+    max_side: int = 0
+
+
+@dataclass
+class TeacherConfig(BaselineConfig):
+    """As :class:`BaselineConfig` (``weights`` = teacher weights), plus ``flow_preset``:
+    OpenCV DIS preset ultrafast|fast|medium."""
+
+    flow_preset: str = "fast"
+
+
+@dataclass
+class MotAdaptConfig(BaselineConfig):
+    """As :class:`BaselineConfig` (``weights`` = student weights), plus the teacher's
+    weights, the adaptation (``steps``; ``lr``, 0 = the preset's), the discrete
+    pseudo-label settings (0 = the dataset's: IVOS 3 / 20 px, DAVIS 15 / 220 px) and the
+    human segmenter (``module:callable`` or ``none``)."""
+
+    teacher_weights: str = ""
+    steps: int = 15
+    lr: float = 0.0
+    pos_threshold: float = 0.8
+    erosion: int = 0
+    neg_distance: float = 0.0
+    human_segmenter: str = "baselines.motadapt.human:skin_mask"
+    flow_preset: str = "fast"
+
+
+class _TorchSegmenter(Segmenter):
+    protocols: ClassVar[tuple[str, ...]] = ("hri", "unsupervised")
+
+    def __init__(self, config: Any = None) -> None:
+        super().__init__(config)
+        import torch
+
+        from baselines.motadapt.adapt import pick_device
+
+        if self.config.threads > 0:
+            torch.set_num_threads(self.config.threads)
+        try:
+            self._device = pick_device(self.config.device)
+        except RuntimeError as exc:
+            raise IvosError(f"device {self.config.device!r}: {exc}") from exc
+
+    def _load(self, kind: str, weights: str) -> Any:
+        from baselines.motadapt.weights import resolve
+
+        try:
+            return resolve(kind, weights, self.config.config).to(self._device)
+        except ValueError as exc:
+            raise IvosError(str(exc)) from exc
+
+
+class Baseline(_TorchSegmenter):
+    """The student network without adaptation (the paper's baseline)."""
+
+    name = "baseline"
+    description = "MotAdapt student (appearance FCN) without adaptation"
+    Config = BaselineConfig
+
+    def __init__(self, config: BaselineConfig | None = None) -> None:
+        super().__init__(config)
+        self._student = self._load("student", self.config.weights)
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        from baselines.motadapt.adapt import student_prob
+
+        return student_prob(self._student, frame, self._device, self.config.max_side)
+
+
+class TeacherSegmenter(_TorchSegmenter):
+    """The motion + appearance teacher alone: needs consecutive frames (flow)."""
+
+    name = "teacher"
+    description = "MotAdapt teacher (appearance x motion FCN on DIS flow), no adaptation"
+    Config = TeacherConfig
+
+    def __init__(self, config: TeacherConfig | None = None) -> None:
+        super().__init__(config)
+        self._teacher = self._load("teacher", self.config.weights)
+        self._prev: np.ndarray | None = None
+
+    def teach(self, frames: Sequence[np.ndarray], masks: Sequence[np.ndarray] | None = None,
+              info: TeachInfo | None = None) -> None:
+        self._prev = None  # nothing to learn; start a new video
+
+    def begin_sequence(self, sequence_id: str, frame_indices: Sequence[int]) -> None:
+        self._prev = None
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        """Uses the previous frame given to ``segment`` for motion (none: zero flow)."""
+        from baselines.motadapt.adapt import teacher_prob
+        from baselines.motadapt.flow import dis_flow
+
+        prev, self._prev = self._prev, frame
+        if prev is None or prev.shape != frame.shape:
+            flow = np.zeros((*frame.shape[:2], 2), np.float32)
+        else:
+            flow = -dis_flow(frame, prev, self.config.flow_preset)
+        return teacher_prob(self._teacher, frame, flow, self._device, self.config.max_side)
+
+    def segment_video(self, frames: Iterable[np.ndarray]) -> Iterator[np.ndarray]:
+        """Each frame with the forward flow to the next (the last: the reversed flow back)."""
+        from baselines.motadapt.adapt import _resize, teacher_prob
+        from baselines.motadapt.flow import dis_flow
+
+        ms, preset = self.config.max_side, self.config.flow_preset
+        prev: np.ndarray | None = None
+        cur: np.ndarray | None = None
+        for nxt in frames:
+            if cur is not None:
+                flow = dis_flow(_resize(cur, ms), _resize(nxt, ms), preset)
+                yield teacher_prob(self._teacher, cur, flow, self._device, ms)
+            prev, cur = cur, nxt
+        if cur is not None:
+            if prev is None:
+                small = _resize(cur, ms)
+                flow = np.zeros((*small.shape[:2], 2), np.float32)
+            else:
+                flow = -dis_flow(_resize(cur, ms), _resize(prev, ms), preset)
+            yield teacher_prob(self._teacher, cur, flow, self._device, ms)
+
+
+class _MotAdapt(_TorchSegmenter):
+    Config = MotAdaptConfig
+    discrete: ClassVar[bool] = True
+
+    def __init__(self, config: MotAdaptConfig | None = None) -> None:
+        super().__init__(config)
+        from baselines.motadapt.human import load_human_segmenter
+
+        self._human = load_human_segmenter(self.config.human_segmenter)
+        self._base = self._load("student", self.config.weights)
+        self._teacher = self._load("teacher", self.config.teacher_weights)
+        self._student = self._base
+        self._labels: list[np.ndarray] = []
+        self.losses: list[float] = []
+
+    def _lr(self) -> float:
+        if self.config.lr > 0:
+            return float(self.config.lr)
+        return PRESET_LR.get(self.config.config, 1e-5)
+
+    def teach(self, frames: Sequence[np.ndarray], masks: Sequence[np.ndarray] | None = None,
+              info: TeachInfo | None = None) -> None:
+        """Pseudo-label ``frames`` (consecutive, >= 2 for motion) with the teacher, humans
+        removed, and adapt a fresh copy of the student on them."""
+        from baselines.motadapt.adapt import adapt_student, teacher_probs
+        from baselines.motadapt.pseudo import (
+            PseudoParams,
+            continuous_target,
+            discrete_labels,
+            params_for,
+            remove_human,
+            soft_to_labels,
+        )
+
+        frames = list(frames)
+        if not frames:
+            raise IvosError("teach() needs at least one frame")
+        info = info or TeachInfo(protocol="hri", sequence_id="")
+        ds = params_for(info.dataset)
+        params = PseudoParams(self.config.pos_threshold, self.config.erosion or ds.erosion,
+                              self.config.neg_distance or ds.neg_distance)
+        probs = teacher_probs(self._teacher, frames, self._device, self.config.flow_preset,
+                              self.config.max_side)
+        targets, valids, self._labels = [], [], []
+        for frame, prob in zip(frames, probs, strict=True):
+            human = np.asarray(self._human(frame), bool)
+            p = remove_human(prob, human)
+            if self.discrete:
+                labels = discrete_labels(p, params)
+                targets.append((labels == 1).astype(np.float32))
+                valids.append(labels != 255)
+            else:
+                soft = continuous_target(p)
+                labels = soft_to_labels(soft)
+                targets.append(soft)
+                valids.append(np.ones(soft.shape, bool))
+            self._labels.append(labels)
+        self._student, self.losses = adapt_student(
+            self._base, frames, targets, valids, steps=self.config.steps, lr=self._lr(),
+            seed=info.seed, device=self._device, max_side=self.config.max_side)
+
+    def pseudo_labels(self) -> list[np.ndarray]:
+        """The last teach's pseudo-labels, one uint8 (H, W) per teaching frame: 0 negative,
+        1 positive, 255 ignored (continuous: the soft target > 0.5, nothing ignored)."""
+        return [lab.copy() for lab in self._labels]
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        from baselines.motadapt.adapt import student_prob
+
+        return student_prob(self._student, frame, self._device, self.config.max_side)
+
+
+class MotAdaptContinuous(_MotAdapt):
+    """MotAdapt-1: the student adapted to the teacher's normalised probability (soft target)."""
+
+    name = "motadapt-continuous"
+    description = "MotAdapt-1: student adapted on continuous teacher pseudo-labels"
+    discrete = False
+
+
+class MotAdaptDiscrete(_MotAdapt):
+    """MotAdapt-2: the student adapted to confident positives / distant negatives."""
+
+    name = "motadapt-discrete"
+    description = "MotAdapt-2: student adapted on discrete teacher pseudo-labels"
+    discrete = True

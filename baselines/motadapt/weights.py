@@ -1,0 +1,87 @@
+"""Saving and loading network weights (``.pt`` files) and the bundled ``lite`` weights.
+
+A weights file is a ``torch.save`` dict: ``format`` ("motadapt-weights"), ``kind``
+(student/teacher), ``net`` (the NetConfig as a dict), ``state_dict`` and ``meta``
+(how it was trained). It is loaded with ``weights_only=True``: no code runs on load.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from baselines.motadapt.nets import NetConfig, Student, Teacher, build, preset
+from ivos_bench.atomic import write_bytes
+from ivos_bench.errors import InputUnreadable, IvosError
+
+FORMAT = "motadapt-weights"
+WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+
+
+def bundled_path(kind: str, config: str = "lite") -> Path:
+    """Where the bundled weights of ``kind`` (student/teacher) and ``config`` lie."""
+    return WEIGHTS_DIR / f"{kind}-{config}.pt"
+
+
+def to_bytes(net: torch.nn.Module, kind: str, cfg: NetConfig,
+             meta: dict[str, Any] | None = None) -> bytes:
+    """Serialise ``net`` as a weights file."""
+    buf = io.BytesIO()
+    state = {k: v.detach().cpu().clone() for k, v in net.state_dict().items()}
+    torch.save({"format": FORMAT, "kind": kind, "net": cfg.to_dict(), "state_dict": state,
+                "meta": dict(meta or {})}, buf)
+    return buf.getvalue()
+
+
+def save_weights(path: str | Path, net: torch.nn.Module, kind: str, cfg: NetConfig,
+                 meta: dict[str, Any] | None = None) -> None:
+    """Write ``net``'s weights to ``path`` atomically."""
+    write_bytes(path, to_bytes(net, kind, cfg, meta))
+
+
+def read_weights(path: str | Path) -> dict[str, Any]:
+    """The raw dict of a weights file; InputUnreadable if missing or not a weights file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputUnreadable("weights file not found", file=path)
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise InputUnreadable(f"not a readable torch weights file ({type(exc).__name__})",
+                              file=path) from exc
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise InputUnreadable(f"not a MotAdapt weights file (no format={FORMAT!r})", file=path)
+    return data
+
+
+def load_net(path: str | Path, kind: str) -> Student | Teacher:
+    """The ``kind`` network stored in ``path``, in eval mode; IvosError when the file holds
+    another kind or its tensors do not fit the stored shape."""
+    data = read_weights(path)
+    if data.get("kind") != kind:
+        raise IvosError(f"holds {data.get('kind')!r} weights, expected {kind!r}", file=path)
+    try:
+        cfg = NetConfig.from_dict(data["net"])
+        net = build(kind, cfg)
+        net.load_state_dict(data["state_dict"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        msg = f"weights do not fit the network: {exc}".splitlines()[0]
+        raise IvosError(msg, file=path) from exc
+    return net.eval()
+
+
+def resolve(kind: str, weights: str, config: str) -> Student | Teacher:
+    """``kind`` network from ``weights`` (a path) or, when empty, the bundled ``config``
+    weights; a network of a config without bundled weights is refused."""
+    if weights:
+        return load_net(weights, kind)
+    path = bundled_path(kind, config)
+    if not path.is_file():
+        preset(config)  # unknown config name: ValueError with the choices
+        raise IvosError(f"no bundled {kind} weights for config {config!r}: train them with "
+                        f"`ivos-bench train {kind} --config {config}` and pass weights=PATH",
+                        file=path)
+    return load_net(path, kind)

@@ -1,0 +1,150 @@
+from __future__ import annotations
+
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+from motadapt_fixtures import TINY, clip, tiny_weights
+
+from baselines.motadapt.adapt import adapt_student, pick_device, student_prob
+from baselines.motadapt.nets import Student
+from baselines.motadapt.segmenters import (
+    Baseline,
+    BaselineConfig,
+    MotAdaptConfig,
+    MotAdaptContinuous,
+    MotAdaptDiscrete,
+    TeacherConfig,
+    TeacherSegmenter,
+)
+from ivos_bench.errors import IvosError
+from ivos_bench.segmenter import Segmenter, TeachInfo
+
+CPU = torch.device("cpu")
+
+
+def test_adaptation_reduces_loss_and_moves_prediction_to_targets() -> None:
+    torch.manual_seed(0)
+    base = Student(TINY).eval()
+    frames, masks = clip(2)
+    targets = [m.astype(np.float32) for m in masks]
+    valids = [np.ones(m.shape, bool) for m in masks]
+    adapted, losses = adapt_student(base, frames, targets, valids, steps=15, lr=1e-2, seed=0,
+                                    device=CPU)
+    assert len(losses) == 15 and losses[-1] < 0.7 * losses[0]
+    before = student_prob(base, frames[0], CPU)
+    after = student_prob(adapted, frames[0], CPU)
+    m = masks[0]
+    assert after[m].mean() - after[~m].mean() > before[m].mean() - before[~m].mean() + 0.1
+    # the base network is untouched
+    assert np.array_equal(student_prob(base, frames[0], CPU), before)
+
+
+def test_lr_1e5_barely_moves_the_network() -> None:
+    # why the lite preset adapts with 1e-3 (docs/motadapt.md)
+    torch.manual_seed(0)
+    base = Student(TINY).eval()
+    frames, masks = clip(2)
+    t = [m.astype(np.float32) for m in masks]
+    v = [np.ones(m.shape, bool) for m in masks]
+    _, slow = adapt_student(base, frames, t, v, steps=15, lr=1e-5, seed=0, device=CPU)
+    _, fast = adapt_student(base, frames, t, v, steps=15, lr=1e-3, seed=0, device=CPU)
+    assert slow[-1] > 0.95 * slow[0]
+    assert fast[-1] < slow[-1]
+
+
+def _cfg(cls: type, w: dict[str, str], **kw: Any) -> Any:
+    if cls is MotAdaptConfig:
+        return MotAdaptConfig(weights=w["student"], teacher_weights=w["teacher"], device="cpu",
+                              **kw)
+    kind = "teacher" if cls is TeacherConfig else "student"
+    return cls(weights=w[kind], device="cpu", **kw)
+
+
+def test_motadapt_discrete_end_to_end(tmp_path: Path) -> None:
+    w = tiny_weights(tmp_path)
+    frames, _ = clip(4)
+    info = TeachInfo(protocol="hri", sequence_id="teaching/x/x1/translation/indoor",
+                     frame_indices=(0, 1), dataset="ivos-synth", seed=5)
+    seg = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2))
+    seg.teach(frames[:2], None, info)
+    labels = seg.pseudo_labels()
+    assert len(labels) == 2
+    for lab in labels:
+        assert lab.dtype == np.uint8 and lab.shape == frames[0].shape[:2]
+        assert set(np.unique(lab)) <= {0, 1, 255} and (lab == 1).any()
+    assert len(seg.losses) == 15 and seg.losses[-1] < seg.losses[0]
+    out = seg.segment(frames[3])
+    assert out.shape == (48, 64) and out.dtype == np.float32
+    assert out.min() >= 0 and out.max() <= 1
+    # adapted towards its pseudo-labels, away from the baseline's output
+    base = Baseline(_cfg(BaselineConfig, w))
+    p0, b0 = seg.segment(frames[0]), base.segment(frames[0])
+    pos, neg = labels[0] == 1, labels[0] == 0
+    assert p0[pos].mean() - p0[neg].mean() > b0[pos].mean() - b0[neg].mean()
+    # deterministic: same config and seed, same output
+    again = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2))
+    again.teach(frames[:2], None, info)
+    assert np.array_equal(again.segment(frames[3]), out)
+
+
+def test_motadapt_continuous_and_pluggable_human_segmenter(tmp_path: Path) -> None:
+    w = tiny_weights(tmp_path)
+    frames, _ = clip(3)
+    seg = MotAdaptContinuous(_cfg(MotAdaptConfig, w, human_segmenter="none"))
+    seg.teach(frames[:2], None, TeachInfo(protocol="unsupervised", sequence_id="v"))
+    assert all(set(np.unique(lab)) <= {0, 1} for lab in seg.pseudo_labels())
+    # a human segmenter that claims every pixel leaves nothing to learn from
+    all_human = MotAdaptDiscrete(_cfg(MotAdaptConfig, w,
+                                      human_segmenter="motadapt_fixtures:everything_human"))
+    all_human.teach(frames[:2], None, TeachInfo(protocol="hri", sequence_id="s"))
+    assert all((lab == 255).all() for lab in all_human.pseudo_labels())
+    base = Baseline(_cfg(BaselineConfig, w))
+    assert np.allclose(all_human.segment(frames[2]), base.segment(frames[2]), atol=1e-6)
+
+
+def test_teacher_segments_video_with_motion(tmp_path: Path) -> None:
+    w = tiny_weights(tmp_path)
+    frames, _ = clip(3)
+    seg = TeacherSegmenter(_cfg(TeacherConfig, w))
+    assert seg.uses_video_context()
+    outs = list(seg.segment_video(iter(frames)))
+    assert len(outs) == 3 and all(o.shape == (48, 64) for o in outs)
+    assert all(o.min() >= 0 and o.max() <= 1 for o in outs)
+    assert len(list(seg.segment_video(iter(frames[:1])))) == 1
+    # frame-by-frame use keeps the previous frame for motion; a new sequence resets it
+    seg.begin_sequence("s", [0, 1])
+    first = seg.segment(frames[0])
+    seg.begin_sequence("s", [0, 1])
+    assert np.array_equal(seg.segment(frames[0]), first)
+
+
+def test_max_side_processes_smaller_and_returns_full_size(tmp_path: Path) -> None:
+    w = tiny_weights(tmp_path)
+    frames, _ = clip(2)
+    seg = Baseline(_cfg(BaselineConfig, w, max_side=32))
+    assert seg.segment(frames[0]).shape == (48, 64)
+
+
+def test_errors_name_the_file(tmp_path: Path) -> None:
+    with pytest.raises(IvosError, match=r"missing\.pt"):
+        Baseline(BaselineConfig(weights=str(tmp_path / "missing.pt"), device="cpu"))
+    with pytest.raises(IvosError, match="paper"):
+        Baseline(BaselineConfig(config="paper", device="cpu"))
+    with pytest.raises(IvosError, match="module:callable"):
+        MotAdaptDiscrete(MotAdaptConfig(human_segmenter="skin", device="cpu"))
+    w = tiny_weights(tmp_path)
+    with pytest.raises(ValueError, match="uint8"):
+        Baseline(_cfg(BaselineConfig, w)).segment(np.zeros((4, 4), np.float32))
+
+
+def test_registered_entry_points() -> None:
+    eps = {ep.name: ep for ep in entry_points(group="ivos_bench.segmenters")}
+    for name in ("baseline", "teacher", "motadapt-continuous", "motadapt-discrete"):
+        cls = eps[name].load()
+        assert issubclass(cls, Segmenter) and cls.name == name
+        assert set(cls.protocols) == {"hri", "unsupervised"}
+    assert pick_device("auto").type in ("cpu", "cuda")
