@@ -70,7 +70,9 @@ def rank_table(items: Sequence[StoredEntry], split: str, protocol: str,
         metric = next((m for m in prefs if any(i.entry.score(split, m) is not None
                                                  for i in items)), prefs[0])
     sign = 1.0 if metric in LOWER_IS_BETTER else -1.0
-    scored = [(i, i.entry.score(split, metric)) for i in items]
+    # rounded so that a derived (J + F) / 2 ties with an equal printed value
+    scored = [(i, None if v is None else round(v, 9))
+              for i, v in ((i, i.entry.score(split, metric)) for i in items)]
     with_value = sorted(((i, v) for i, v in scored if v is not None),
                         key=lambda iv: (sign * iv[1], *_sort_key(iv[0])))
     without = sorted((i for i, v in scored if v is None), key=_sort_key)
