@@ -1,0 +1,148 @@
+"""Mask codecs: label PNGs (DAVIS palette), binary PNGs and COCO RLE.
+
+One module for every mask encoding the project reads or writes. Label maps are uint8
+(H, W): 0 background, 1..N object ids, 255 void. Written PNGs are deterministic (same
+array -> same bytes) and written atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from ivos_bench.atomic import write_bytes
+from ivos_bench.errors import InputUnreadable, IvosError
+
+
+def davis_palette() -> list[int]:
+    """The DAVIS/PASCAL VOC colour map as a flat 768-entry RGB list (index 0 black,
+    1 (128, 0, 0), 2 (0, 128, 0), ...; the bit-interleaving colour map of the VOC devkit)."""
+    pal: list[int] = []
+    for i in range(256):
+        r = g = b = 0
+        c = i
+        for j in range(8):
+            r |= ((c >> 0) & 1) << (7 - j)
+            g |= ((c >> 1) & 1) << (7 - j)
+            b |= ((c >> 2) & 1) << (7 - j)
+            c >>= 3
+        pal.extend((r, g, b))
+    return pal
+
+
+_PALETTE = davis_palette()
+
+
+def read_label_png(path: str | Path) -> np.ndarray:
+    """uint8 (H, W) from a PNG: palette ("P") PNGs give their indices, grayscale ("L",
+    e.g. 0/255 masks) their values, 1-bit PNGs 0/255. RGB(A) or 16-bit images raise
+    IvosError: colours are not labels. Unreadable files raise InputUnreadable."""
+    path = Path(path)
+    try:
+        with Image.open(path) as im:
+            im.load()
+            mode = im.mode
+            if mode in ("P", "L"):
+                arr = np.array(im, dtype=np.uint8)
+            elif mode == "1":
+                arr = np.array(im, dtype=bool).astype(np.uint8) * 255
+            elif mode == "LA":
+                arr = np.array(im.getchannel("L"), dtype=np.uint8)
+            else:
+                raise IvosError(f"a label PNG must be palette or grayscale, not {mode} "
+                                "(colour images are not label maps)", file=path)
+    except FileNotFoundError:
+        raise InputUnreadable("no such file", file=path) from None
+    except IvosError:
+        raise
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise InputUnreadable(f"cannot read image: {exc}", file=path) from None
+    return arr
+
+
+def _png_bytes(im: Image.Image) -> bytes:
+    buf = io.BytesIO()
+    im.save(buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def _as_2d(arr: np.ndarray, what: str) -> np.ndarray:
+    a = np.asarray(arr)
+    if a.ndim != 2:
+        raise IvosError(f"{what} must be 2-D (H, W), got shape {a.shape}")
+    return a
+
+
+def encode_palette_png(label_map: np.ndarray) -> bytes:
+    """PNG bytes of a uint8 label map as an indexed PNG with the DAVIS palette."""
+    a = _as_2d(label_map, "label map")
+    if a.dtype != np.uint8:
+        if a.size and (a.min() < 0 or a.max() > 255):
+            raise IvosError("label map values must lie in 0..255")
+        a = a.astype(np.uint8)
+    im = Image.frombytes("P", (a.shape[1], a.shape[0]), np.ascontiguousarray(a).tobytes())
+    im.putpalette(_PALETTE)
+    return _png_bytes(im)
+
+
+def write_palette_png(path: str | Path, label_map: np.ndarray) -> None:
+    """Write a uint8 (H, W) label map as an indexed DAVIS-palette PNG (atomic, same array
+    -> same bytes)."""
+    write_bytes(path, encode_palette_png(label_map))
+
+
+def write_binary_png(path: str | Path, mask: np.ndarray) -> None:
+    """Write a boolean (or 0/non-zero) mask as a grayscale 0/255 PNG (atomic, deterministic)."""
+    a = _as_2d(mask, "mask")
+    data = np.where(a.astype(bool), np.uint8(255), np.uint8(0))
+    im = Image.frombytes("L", (a.shape[1], a.shape[0]), np.ascontiguousarray(data).tobytes())
+    write_bytes(path, _png_bytes(im))
+
+
+def rle_encode(mask: np.ndarray) -> dict[str, Any]:
+    """COCO RLE of a boolean (H, W) mask: ``{"size": [H, W], "counts": str}`` (the
+    compressed string form pycocotools writes; column-major runs starting with 0s)."""
+    from pycocotools import mask as cocomask
+
+    a = _as_2d(mask, "mask").astype(bool)
+    rle = cocomask.encode(np.asfortranarray(a.astype(np.uint8)))
+    counts = rle["counts"]
+    return {"size": [int(a.shape[0]), int(a.shape[1])],
+            "counts": counts.decode("ascii") if isinstance(counts, bytes) else counts}
+
+
+def rle_decode(rle: dict[str, Any], h: int, w: int) -> np.ndarray:
+    """bool (h, w) mask from a COCO RLE (compressed string or uncompressed list counts).
+    Raises IvosError when the RLE is malformed or its size is not (h, w)."""
+    from pycocotools import mask as cocomask
+
+    if not isinstance(rle, dict) or "counts" not in rle:
+        raise IvosError("an RLE must be an object with 'counts'")
+    size = rle.get("size", [h, w])
+    if list(size) != [h, w]:
+        raise IvosError(f"RLE size {list(size)} does not match {h}x{w}")
+    counts = rle["counts"]
+    if isinstance(counts, list):
+        runs = np.asarray(counts, dtype=np.int64)
+        if runs.size and (runs.min() < 0 or runs.sum() != h * w):
+            raise IvosError(f"RLE runs sum to {int(runs.sum())}, expected {h * w}")
+        values = np.zeros(len(runs), dtype=bool)
+        values[1::2] = True
+        flat = np.repeat(values, runs)
+        return flat.reshape((w, h)).T.copy() if flat.size else np.zeros((h, w), dtype=bool)
+    if isinstance(counts, str):
+        counts = counts.encode("ascii")
+    if not isinstance(counts, bytes):
+        raise IvosError("RLE counts must be a string or a list of run lengths")
+    try:
+        with warnings.catch_warnings():  # pycocotools' numpy-2 copy= deprecation noise
+            warnings.simplefilter("ignore", DeprecationWarning)
+            out = cocomask.decode({"size": [h, w], "counts": counts})
+    except Exception as exc:  # pycocotools raises bare exceptions on garbage
+        raise IvosError(f"malformed RLE counts: {exc}") from None
+    return np.asarray(out, dtype=bool)
