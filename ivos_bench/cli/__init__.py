@@ -21,6 +21,7 @@ VERBS: dict[str, tuple[str, str]] = {
     "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
     "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
     "segmenters": ("ivos_bench.cli.segmenters:segmenters", "List installed segmenters."),
+    "train": ("ivos_bench.cli.train:train", "Train the MotAdapt teacher or student networks on an index."),
     "run": ("ivos_bench.cli.run:run", "Run a segmenter under a protocol into RUN_DIR."),
     "evaluate": ("ivos_bench.cli.evaluate:evaluate", "Score a results folder or submission zip with DAVIS J/F, mIoU, FBMS."),
     "view": ("ivos_bench.cli.view:view", "Browse sequences, ground truth, runs and trajectories in rerun."),
