@@ -7,8 +7,6 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ivos_bench.errors import InputUnreadable, IvosError
-
 
 def prediction_path(results_dir: Path, sequence_id: str, name: str) -> Path:
     """Where the prediction of frame ``name`` of ``sequence_id`` lies in a results folder."""
@@ -16,25 +14,8 @@ def prediction_path(results_dir: Path, sequence_id: str, name: str) -> Path:
 
 
 def read_prediction(path: Path) -> NDArray[np.generic]:
-    """A predicted label map: palette indices of an indexed PNG, or the grey values.
+    """A predicted label map, uint8 (H, W): palette indices of an indexed PNG or the grey
+    values (``ivos_bench.masks.read_label_png``); colour PNGs raise IvosError."""
+    from ivos_bench.masks import read_label_png
 
-    Indexed (``P``), 8/16-bit grey (``L``, ``I;16``) and 1-bit PNGs are read as (H, W)
-    integer or bool arrays; colour PNGs are refused (their colours are not object ids).
-    """
-    from PIL import Image, UnidentifiedImageError
-
-    try:
-        with Image.open(path) as im:
-            mode = im.mode
-            if mode in ("P", "L", "1", "I;16", "I"):
-                arr = np.asarray(im)
-            else:
-                raise IvosError(f"is a {mode} image; a prediction must be an indexed (palette) "
-                                "or grey PNG whose values are object ids", file=path)
-    except FileNotFoundError as exc:
-        raise InputUnreadable("prediction file not found", file=path) from exc
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise InputUnreadable(f"cannot read the PNG: {exc}", file=path) from exc
-    if mode == "I" and (arr.min() < 0 or arr.max() > 65535):
-        raise IvosError("has pixel values outside 0..65535", file=path)
-    return arr
+    return read_label_png(path)
