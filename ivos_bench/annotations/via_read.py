@@ -448,6 +448,8 @@ def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> Via
     for line, row in records:
         if not row or (len(row) == 1 and not row[0].strip()) or row[0].startswith("#"):
             continue
+        while len(row) > 7 and not row[-1].strip():  # spreadsheet-added empty columns
+            row = row[:-1]
         name = row[0]
         try:
             if len(row) != 7:
@@ -485,17 +487,28 @@ def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[str],
                 ctx.warn("the '# ATTRIBUTE =' comment is not valid JSON; attribute ids kept")
                 continue
             if isinstance(parsed, dict):
-                table = parsed
+                # VIA 3.0.x writes the full table; some versions write "# ATTRIBUTES =
+                # {id: name}" only (no options: option ids are then kept as they are)
+                table = {str(k): (v if isinstance(v, dict) else
+                                  {"aname": str(v), "type": 1, "options": {}})
+                         for k, v in parsed.items()}
     files: dict[str, ViaFile] = {}
     rows: list[tuple[str, Any, Any, Any, int | None]] = []
     for line, row in records:
         if not row or (len(row) == 1 and not row[0].strip()) or row[0].lstrip().startswith("#"):
             continue
+        if len(row) == 1 and "\t" in row[0]:  # a row re-saved tab-separated
+            row = row[0].split("\t")
+        while len(row) > 6 and not row[-1].strip():  # spreadsheet-added empty columns
+            row = row[:-1]
         try:
             if len(row) != 6:
                 raise ctx.error(f"CSV row has {len(row)} columns, expected 6", line=line)
-            flist = _csv_json(ctx, row[1], "file_list", None, None, line)
-            if not isinstance(flist, list) or not flist or not isinstance(flist[0], str):
+            cell = row[1].strip()
+            flist = _csv_json(ctx, cell, "file_list", None, None, line) \
+                if cell.startswith("[") else [cell]
+            if not isinstance(flist, list) or not flist or not isinstance(flist[0], str) \
+                    or not flist[0]:
                 raise ctx.error("file_list must be a JSON list of file names", line=line)
             name = re.split(r"[/\\]", flist[0])[-1] or flist[0]
             z = _csv_json(ctx, row[3], "temporal_coordinates", name, None, line)
