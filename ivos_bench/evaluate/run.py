@@ -24,10 +24,12 @@ PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
 #: Which frames each protocol scores, as printed by ``ivos-bench evaluate``. The frames
 #: themselves come from the protocol plan (``Evaluation.frame_indices``).
 FRAME_RULES = {
-    "hri": "IVOS hri: annotated frames of the evaluated sequences, teaching frames excluded",
-    "unsupervised": "unsupervised: every annotated frame",
-    "semi-supervised": ("DAVIS semi-supervised: annotated frames except the first and the "
-                        "last of each sequence (the first frame's mask is given)"),
+    "hri": ("IVOS hri: annotated frames of the taught instance's other teaching sequences and "
+            "of the task sequences it is in, its object id(s) only; teaching frames excluded"),
+    "unsupervised": ("unsupervised: every annotated frame (teaching frames too: no label was "
+                     "used)"),
+    "semi-supervised": ("semi-supervised: annotated frames after the first (whose mask is "
+                        "given); DAVIS layouts also drop each sequence's last frame"),
 }
 
 

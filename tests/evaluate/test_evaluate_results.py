@@ -84,7 +84,7 @@ def test_scores_every_planned_frame_from_the_png_files(world: tuple[FakeIndex, P
             pred = (pred == 255).astype(np.uint8)
         s = score_label_maps(gt, pred, [row.object_id])[0]
         assert (row.J, row.F) == (s.J, s.F)
-    assert "first and the last" in res.frame_rule
+    assert "after the first" in res.frame_rule
     assert res.global_table().loc[0, "Objects"] == 4
 
 
@@ -134,7 +134,7 @@ def test_cli_prints_rule_and_table_and_writes_fresh_output(
             "--sequence", "bear", "--sequence", "cows", "-o", str(out)]
     r = CliRunner().invoke(evaluate, args)
     assert r.exit_code == 0, r.output
-    assert "frames scored: DAVIS semi-supervised" in r.output
+    assert "frames scored: semi-supervised" in r.output
     assert "J&F-Mean" in r.output
     g = pd.read_csv(out / "global_results.csv")
     assert g.loc[0, "Sequences"] == 2
