@@ -12,21 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image
 
-
-def davis_palette() -> list[int]:
-    """The DAVIS / PASCAL VOC colour map: 256 RGB triples, flat (768 ints)."""
-    out: list[int] = []
-    for i in range(256):
-        r = g = b = 0
-        c = i
-        for j in range(8):
-            r |= ((c >> 0) & 1) << (7 - j)
-            g |= ((c >> 1) & 1) << (7 - j)
-            b |= ((c >> 2) & 1) << (7 - j)
-            c >>= 3
-        out += [r, g, b]
-    return out
-
+from ivos_bench.masks import davis_palette
 
 _PALETTE = davis_palette()
 

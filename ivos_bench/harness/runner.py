@@ -28,13 +28,7 @@ from ivos_bench.harness.discovery import ResolvedSegmenter, resolve
 from ivos_bench.harness.encode import decode_png, encode_label_png
 from ivos_bench.harness.executors import make_executor
 from ivos_bench.harness.params import build_config, config_to_json
-from ivos_bench.harness.units import (
-    FOREGROUND_Q,
-    SCORE_COLUMNS,
-    UnitResult,
-    UnitTask,
-    unit_seed,
-)
+from ivos_bench.harness.units import FOREGROUND_Q, UnitResult, UnitTask, unit_seed
 from ivos_bench.segmenter import PROTOCOLS
 
 RUN_SCHEMA = "ivos-bench-run"
@@ -48,8 +42,9 @@ _IDENTITY = ("segmenter.class", "segmenter.params", "protocol", "selection", "se
 @dataclass
 class RunResult:
     """The outcome of :func:`run_segmenter`. ``scores``: the per-frame table
-    (``scores.parquet``); ``per_split``: one row per split (DAVIS-style means over
-    objects and the IVOS mIoU, see :func:`per_split_scores`); ``run``: run.json."""
+    (``scores.parquet``); ``per_split``: ``ivos_bench.evaluate.global_table`` of it (row
+    ``all``, then one per split: DAVIS statistics, the IVOS mIoU, FBMS P/R/F); ``run``:
+    run.json."""
 
     run_dir: Path
     run: dict[str, Any]
@@ -93,6 +88,25 @@ def _as_selection(selection: Any) -> Any:
     raise IvosError(f"selection must be a Selection or a mapping, got {type(selection).__name__}")
 
 
+def per_object_units(units: Sequence[Any]) -> list[Any]:
+    """Split each mask-given unit that scores several objects into one unit per object:
+    a segmenter segments one object, so in ``semi-supervised`` each object is taught with
+    its own first-frame mask and the per-object predictions are merged (docs/runs.md)."""
+    import dataclasses
+
+    out: list[Any] = []
+    for u in units:
+        ids = sorted({int(o) for e in u.evaluations for o in e.object_ids})
+        if not u.masks_given or u.instance is not None or len(ids) < 2:
+            out.append(u)
+            continue
+        for oid in ids:
+            evals = [dataclasses.replace(e, object_ids=(oid,)) for e in u.evaluations
+                     if oid in {int(o) for o in e.object_ids}]
+            out.append(dataclasses.replace(u, evaluations=evals))
+    return out
+
+
 def _unit_ids(units: Sequence[Any]) -> list[str]:
     """Stable, unique ids: the instance in hri, else the sequence (docs/runs.md)."""
     instances = [u.instance for u in units]
@@ -103,8 +117,11 @@ def _unit_ids(units: Sequence[Any]) -> list[str]:
             ids.append(str(u.instance))
         elif seqs.count(u.teach_sequence_id) == 1:
             ids.append(str(u.teach_sequence_id))
-        else:
+        elif u.instance is not None:
             ids.append(f"{u.teach_sequence_id}/{u.instance}")
+        else:
+            first = min((int(o) for e in u.evaluations for o in e.object_ids), default=0)
+            ids.append(f"{u.teach_sequence_id}/{first}")
     seen: dict[str, int] = {}
     out = []
     for i in ids:
@@ -153,45 +170,13 @@ def _prepare_dir(run_dir: Path, resume: bool, force: bool) -> dict[str, Any] | N
                     file=run_dir)
 
 
-def per_split_scores(scores: Any) -> Any:
-    """Per split: DAVIS statistics averaged over objects (``J-Mean J-Recall J-Decay F-Mean
-    F-Recall F-Decay J&F-Mean``), ``mIoU`` (mean J over all scored frames, the IVOS
-    table's number), and the object and frame counts."""
-    import pandas as pd
-
-    from ivos_bench.metrics import statistics
-
-    rows = []
-    for split, part in scores.groupby("split", sort=True):
-        stats = []
-        for _, obj in part.sort_values("frame_index").groupby(["sequence_id", "object_id"],
-                                                              sort=True):
-            stats.append(statistics(obj["J"].to_numpy()) + statistics(obj["F"].to_numpy()))
-        arr = np.array(stats, dtype=float)
-        mean = arr.mean(axis=0)
-        rows.append({"split": split, "objects": len(stats), "frames": len(part),
-                     "mIoU": float(part["J"].mean()),
-                     "J-Mean": mean[0], "J-Recall": mean[1], "J-Decay": mean[2],
-                     "F-Mean": mean[3], "F-Recall": mean[4], "F-Decay": mean[5],
-                     "J&F-Mean": (mean[0] + mean[3]) / 2})
-    cols = ["split", "objects", "frames", "mIoU", "J&F-Mean", "J-Mean", "J-Recall", "J-Decay",
-            "F-Mean", "F-Recall", "F-Decay"]
-    return pd.DataFrame(rows, columns=cols)
-
-
 def _scores_frame(parts: Sequence[Any]) -> Any:
     import pandas as pd
 
-    if parts:
-        df = pd.concat(parts, ignore_index=True)
-    else:
-        df = pd.DataFrame({c: pd.Series(dtype="float64") for c in SCORE_COLUMNS})
-    df = df.astype({"sequence_id": "string", "split": "string", "frame_index": "int64",
-                    "name": "string", "object_id": "int64", "instance": "string",
-                    "J": "float64", "F": "float64", "F_precision": "float64",
-                    "F_recall": "float64"})
-    return df.sort_values(["sequence_id", "object_id", "frame_index"],
-                          kind="mergesort").reset_index(drop=True)
+    from ivos_bench.evaluate import empty_scores, sort_scores
+
+    parts = [p for p in parts if len(p)]
+    return sort_scores(pd.concat(parts, ignore_index=True)) if parts else empty_scores()
 
 
 def _parquet_bytes(df: Any) -> bytes:
@@ -292,7 +277,6 @@ class _Run:
                 self.parts[e["ordinal"]] = pd.read_parquet(path)
 
     def accept(self, result: UnitResult) -> None:
-        import pandas as pd
 
         entry = self.run["units"][result.ordinal]
         entry.update(status=result.status, error=result.error, worker=result.worker,
@@ -300,7 +284,7 @@ class _Run:
         if result.status == "done":
             for rel, data in result.files:
                 write_bytes(self.dir / rel, data)
-            part = pd.DataFrame(result.scores, columns=list(SCORE_COLUMNS))
+            part = _scores_frame(result.scores)
             write_bytes(self.dir / "units" / str(result.ordinal) / "scores.parquet",
                         _parquet_bytes(part))
             self.parts[result.ordinal] = part
@@ -373,9 +357,8 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
     is recorded and the run goes on: check ``RunResult.ok``. Bad arguments, an unsupported
     protocol or a refused ``out_dir`` raise :class:`IvosError`.
     """
-    from ivos_bench.index.protocols import plan
-
     from ivos_bench import open_index
+    from ivos_bench.index.protocols import plan
 
     t_start = time.perf_counter()
     if protocol not in PROTOCOLS:
@@ -404,7 +387,7 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
         from ivos_bench.index.protocols import plan
 
         units = plan(idx, protocol, sel)
-    units = list(units)
+    units = per_object_units(list(units))
     if not units:
         raise IvosError(f"the {protocol} protocol has nothing to run on selection "
                         f"{sel.describe()}", file=index_path)
@@ -493,7 +476,9 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
     finally:
         executor_obj.close()
     public = {k: v for k, v in new.items() if not k.startswith("_")}
-    return RunResult(run_dir, public, scores, per_split_scores(scores), list(public["failures"]))
+    from ivos_bench.evaluate import global_table
+
+    return RunResult(run_dir, public, scores, global_table(scores), list(public["failures"]))
 
 
 def _check_executor_args(executor: str, workers: int, address: str | None) -> None:

@@ -34,9 +34,27 @@ from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
 #: Quantised probability at and above which a pixel is foreground (p >= 0.5).
 FOREGROUND_Q = 128
 
-#: Columns of a score row (docs/runs.md, ``scores.parquet``).
-SCORE_COLUMNS = ("sequence_id", "split", "frame_index", "name", "object_id", "instance",
-                 "J", "F", "F_precision", "F_recall")
+#: Frames scored per ``score_sequence`` call (bounds the label maps held in memory).
+_SCORE_CHUNK = 32
+
+
+@dataclass(frozen=True)
+class _EvalChunk:
+    """Some frames of an ``Evaluation`` (what ``score_sequence`` reads of it)."""
+
+    sequence_id: str
+    frame_indices: tuple[int, ...]
+    object_ids: tuple[int, ...]
+    split: str | None
+
+
+def _score(idx: Any, ev: Any, chunk: dict[int, NDArray[np.uint8]]) -> Any:
+    from ivos_bench.evaluate import score_sequence
+
+    part = _EvalChunk(ev.sequence_id, tuple(sorted(chunk)),
+                      tuple(sorted(int(o) for o in ev.object_ids)),
+                      None if ev.split is None else str(ev.split))
+    return score_sequence(idx, part, chunk)
 
 
 @dataclass(frozen=True)
@@ -60,12 +78,13 @@ class UnitTask:
 @dataclass
 class UnitResult:
     """What a worker sends back. ``files``: (path relative to RUN_DIR, bytes);
-    ``scores``: rows in :data:`SCORE_COLUMNS` order; ``error``: see docs/runs.md."""
+    ``scores``: score tables (``ivos_bench.evaluate.SCORE_COLUMNS``) of its own binary
+    predictions, before any merge; ``error``: see docs/runs.md."""
 
     ordinal: int
     status: str
     files: list[tuple[str, bytes]] = field(default_factory=list)
-    scores: list[tuple[Any, ...]] = field(default_factory=list)
+    scores: list[Any] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     peak_rss_mib: float = 0.0
     worker: str = ""
@@ -177,8 +196,9 @@ class _Clock:
 
 
 def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
-                  clock: _Clock) -> Iterator[tuple[int, Any]]:
-    """Yield (frame_index, output) for every frame of ``feed``, timing only the segmenter."""
+                  clock: _Clock) -> Iterator[tuple[int, tuple[int, int], Any]]:
+    """Yield (frame_index, (H, W), output) for every frame of ``feed``, timing only the
+    segmenter."""
     seg.begin_sequence(sequence_id, list(feed))
     if not seg.uses_video_context():
         for i in feed:
@@ -186,14 +206,16 @@ def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
             t0 = time.perf_counter()
             out = seg.segment(image)
             clock.per_frame.append(time.perf_counter() - t0)
-            yield i, out
+            yield i, image.shape[:2], out
         return
     load_time = [0.0]
+    shapes: list[tuple[int, int]] = []
 
     def frames() -> Iterator[np.ndarray]:
         for i in feed:
             t0 = time.perf_counter()
             image = idx.image(sequence_id, i)
+            shapes.append(image.shape[:2])
             load_time[0] += time.perf_counter() - t0
             yield image
 
@@ -209,7 +231,7 @@ def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
         clock.per_frame.append(time.perf_counter() - t0 - load_time[0])
         if produced >= len(feed):
             raise OutputError(f"segment_video yielded more than the {len(feed)} frames it got")
-        yield feed[produced], out
+        yield feed[produced], shapes[min(produced, len(shapes) - 1)], out
         produced += 1
     if produced < len(feed):
         raise OutputError(f"segment_video yielded {produced} results for {len(feed)} frames")
@@ -221,7 +243,6 @@ def execute_unit(task: UnitTask, idx: Any = None,
     ``on_frame(n)`` is called as frames are scored (progress)."""
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config
-    from ivos_bench.metrics import score_masks
 
     t_start = time.perf_counter()
     result = UnitResult(task.ordinal, "done", worker=f"{socket.gethostname()}:{os.getpid()}")
@@ -278,7 +299,8 @@ def execute_unit(task: UnitTask, idx: Any = None,
             label = object_ids[0] if object_ids else 1
             wanted = set(scored)
             if seg.uses_video_context():
-                skip = set(teach_frames) if seq == teach_seq else set()
+                # teaching frames are not fed again unless the protocol scores them
+                skip = (set(teach_frames) - wanted) if seq == teach_seq else set()
                 feed = [i for i in sorted(names) if i <= scored[-1] and i not in skip]
                 missing = wanted - set(feed)
                 if missing:
@@ -287,33 +309,32 @@ def execute_unit(task: UnitTask, idx: Any = None,
             else:
                 feed = scored
             merge = seq in task.merge_sequences
-            for i, out in _run_sequence(seg, idx, seq, feed, clock):
+            chunk: dict[int, NDArray[np.uint8]] = {}
+            for i, shape, out in _run_sequence(seg, idx, seq, feed, clock):
                 if i not in wanted:
                     continue
                 where["frame_index"] = i
-                gt_labels = np.asarray(idx.mask(seq, i))
-                q = quantize(out, gt_labels.shape[:2])
-                fg = q >= FOREGROUND_Q
+                q = quantize(out, shape)
+                labels = (q >= FOREGROUND_Q).view(np.uint8) * np.uint8(label)
                 name = names[i]
                 if merge:
                     result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
                                          encode_grey_png(q)))
                 else:
-                    labels = fg.view(np.uint8) * np.uint8(label)
                     result.files.append((f"predictions/{seq}/{name}.png",
                                          encode_label_png(labels)))
                 if task.save_probabilities:
                     result.files.append((f"probabilities/{seq}/{label}/{name}.png",
                                          encode_grey_png(q)))
-                void = gt_labels == 255
-                has_void = bool(void.any())
-                for oid in object_ids:
-                    s = score_masks(gt_labels == oid, fg, void if has_void else None)
-                    result.scores.append((seq, str(ev.split), i, name, oid, unit.instance,
-                                          s.J, s.F, s.F_precision, s.F_recall))
+                chunk[i] = labels
+                if len(chunk) >= _SCORE_CHUNK:
+                    result.scores.append(_score(idx, ev, chunk))
+                    chunk = {}
                 result.frames += 1
                 if on_frame is not None:
                     on_frame(1)
+            if chunk:
+                result.scores.append(_score(idx, ev, chunk))
     except Exception as exc:
         result.status = "failed"
         message = str(exc)
