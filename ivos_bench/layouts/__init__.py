@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ivos_bench.errors import InputUnreadable, IvosError
+
+if TYPE_CHECKING:
+    from ivos_bench.layouts.base import LoadedDataset
 
 LAYOUTS = ("raw", "release", "davis")
 
@@ -36,3 +40,14 @@ def check_layout_name(layout: str) -> str:
     if layout not in LAYOUTS:
         raise IvosError(f"unknown layout {layout!r}; known: {', '.join(LAYOUTS)}")
     return layout
+
+
+def load_layout(root: str | Path, layout: str | None = None) -> LoadedDataset:
+    """Detect (or take) the layout of ``root`` and list its sequences."""
+    from ivos_bench.layouts.davis import load_davis
+    from ivos_bench.layouts.raw import load_raw
+    from ivos_bench.layouts.release import load_release
+
+    name = detect_layout(root) if layout is None else check_layout_name(layout)
+    loader = {"raw": load_raw, "release": load_release, "davis": load_davis}[name]
+    return loader(root)

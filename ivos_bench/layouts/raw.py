@@ -10,9 +10,12 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+
+if TYPE_CHECKING:
+    from ivos_bench.layouts.base import LoadedDataset
 
 #: Frame file extensions read from ``frames/`` (compared lower-case).
 FRAME_EXTENSIONS = (".jpg", ".jpeg", ".png")
@@ -162,3 +165,58 @@ def session_problems(session: RawSession) -> list[str]:
     if session.annotation_path is None:
         problems.append(f"no annotation file {meta.get('annotation', DEFAULT_ANNOTATION)}")
     return problems
+
+
+def _fps(value: Any, default: Any, file: Path) -> float:
+    fps = value if value is not None else default
+    if fps is None:
+        raise IvosError('no "fps": session.json or dataset.json must state the frame rate',
+                        file=file)
+    if isinstance(fps, bool) or not isinstance(fps, int | float) or not fps > 0:
+        raise IvosError(f'"fps" must be a positive number, not {fps!r}', file=file)
+    return float(fps)
+
+
+def _size(meta: dict[str, Any], key: str, file: Path) -> int | None:
+    v = meta.get(key)
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+        raise IvosError(f'"{key}" must be a positive integer, not {v!r}', file=file)
+    return v
+
+
+def load_raw(root: str | Path) -> LoadedDataset:
+    """Read a raw dataset's structure into :class:`LoadedDataset` (no annotation parsing)."""
+    from ivos_bench.layouts.base import LoadedDataset, SequenceSource
+
+    root = Path(root)
+    sessions = find_sessions(root)
+    dmeta = read_dataset_meta(root)
+    warnings: list[str] = []
+    seqs: list[SequenceSource] = []
+    for s in sessions:
+        meta_file = s.path / "session.json"
+        warnings.extend(f"{meta_file}: {p}" for p in session_problems(s))
+        pf = s.path_fields
+        robot = s.meta.get("robot") if isinstance(s.meta.get("robot"), dict) else None
+        limits = robot.get("joint_limits_rad") if robot else None
+        start = s.meta.get("start_time_s", 0.0)
+        if isinstance(start, bool) or not isinstance(start, int | float):
+            raise IvosError(f'"start_time_s" must be a number, not {start!r}', file=meta_file)
+        seqs.append(SequenceSource(
+            sequence_id=s.sequence_id, setting=s.kind, folder=s.path, frames=s.frames,
+            frame_bytes=s.frame_bytes, fps=_fps(s.meta.get("fps"), dmeta.get("fps"), meta_file),
+            start_time_s=float(start), width=_size(s.meta, "width", meta_file),
+            height=_size(s.meta, "height", meta_file), annotation_path=s.annotation_path,
+            waypoints_path=s.waypoints_path, trajectory_path=s.trajectory_path,
+            joint_limits=limits, meta_files=[meta_file],
+            extra={"objects": s.meta.get("objects"), "manipulated": s.meta.get("manipulated")},
+            category=pf.get("category"), instance=pf.get("instance"),
+            transformation=pf.get("transformation"), illumination=pf.get("illumination"),
+            task=pf.get("task"), actor=pf.get("actor"), session=pf.get("session")))
+    if not seqs:
+        warnings.append(f"{root}: no sessions found under teaching/ or tasks/")
+    name = dmeta.get("name") if isinstance(dmeta.get("name"), str) else root.name
+    return LoadedDataset(layout="raw", name=str(name), root=root, sequences=seqs,
+                         warnings=warnings, meta_files=[root / "dataset.json"])

@@ -86,7 +86,7 @@ def make_raw(root: Path, *, seed: int = 0, n_frames: int = 6) -> Path:
                 poly(5, 5, 15, 15, category="bottle", instance="bottle1", role="object"),
                 poly(12, 12, 20, 20, category="human", instance="", role="human")]
     (d / "annotations.json").write_text(json.dumps(via2(entries)))
-    times = [0.0, 0.2, 0.35, 0.6]
+    times = [0.0, 0.2, 0.35, 0.5]
     q = rng.uniform(-1, 1, (4, 7))
     write_waypoints(d / "waypoints.csv", times, q)
     write_waypoints(d / "trajectory.csv", [0.0, 0.1, 0.2, 0.3], rng.uniform(-1, 1, (4, 7)))

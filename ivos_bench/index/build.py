@@ -1,0 +1,365 @@
+"""``build_index(root, out)``: read a dataset in any layout into the unified index.
+
+Per sequence: frame list (sizes from session.json checked against the first and last
+frame's header, or read from the first frame's header; images are never decoded), VIA
+regions (raw) or mask files (release, DAVIS), objects, robot trajectories; then splits.
+Tables are sorted (schema.SORT_KEYS) and written without pandas metadata, so an
+unchanged dataset gives byte-identical files. Output is atomic (a failed build leaves the
+previous index as it was).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ivos_bench import __version__
+from ivos_bench.atomic import atomic_dir, write_text
+from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.index.fingerprint import Fingerprint
+from ivos_bench.index.schema import INFO_PATH, SCHEMA_VERSION, SORT_KEYS, TABLES, IndexInfo
+from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
+from ivos_bench.layouts import load_layout
+from ivos_bench.layouts.base import LoadedDataset, SequenceSource, category_of
+
+#: Order of roles when numbering raw objects: object first, then distractors, then humans.
+ROLE_ORDER = {"object": 0, "distractor": 1, "human": 2}
+
+
+class Reporter:
+    """Collects warnings; with ``strict`` the first warning is raised as an IvosError."""
+
+    def __init__(self, strict: bool, sink: Callable[[str], None] | None) -> None:
+        self.strict = strict
+        self.sink = sink
+        self.warnings: list[str] = []
+
+    def warn(self, message: str) -> None:
+        if self.strict:
+            raise IvosError(f"{message} (a warning; --strict makes it an error)")
+        self.warnings.append(message)
+        if self.sink is not None:
+            self.sink(message)
+
+
+class _Tables:
+    """Column lists per table, appended row by row."""
+
+    def __init__(self) -> None:
+        self.cols: dict[str, dict[str, list[Any]]] = {
+            name: {f.name: [] for f in schema} for name, schema in TABLES.items()}
+
+    def add(self, table: str, **row: Any) -> None:
+        cols = self.cols[table]
+        for name, values in cols.items():
+            values.append(row.get(name))
+
+    def count(self, table: str) -> int:
+        return len(self.cols[table]["sequence_id" if table != "splits" else "split"])
+
+    def arrow(self, table: str) -> pa.Table:
+        t = pa.Table.from_pydict(self.cols[table], schema=TABLES[table])
+        keys = [(k, "ascending") for k in SORT_KEYS[table]]
+        return t.sort_by(keys) if t.num_rows else t
+
+
+def _image_size(path: Path) -> tuple[int, int]:
+    """(width, height) from the image header only."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            return int(im.size[0]), int(im.size[1])
+    except (OSError, UnidentifiedImageError) as exc:
+        raise InputUnreadable(f"cannot read the image header: {exc}", file=path) from exc
+
+
+def _read_mask(path: Path) -> tuple[np.ndarray, str]:
+    """Pixel values of a mask PNG (palette indices, not colours) and the PIL mode."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as im:
+            mode = im.mode
+            if mode not in ("P", "L", "1", "I", "I;16"):
+                raise IvosError(f"mask must be an indexed or grayscale PNG, not mode {mode}",
+                                file=path)
+            return np.asarray(im), mode
+    except (OSError, UnidentifiedImageError) as exc:
+        raise InputUnreadable(f"cannot read the mask: {exc}", file=path) from exc
+
+
+class _Builder:
+    def __init__(self, data: LoadedDataset, reporter: Reporter) -> None:
+        self.data = data
+        self.root = data.root
+        self.rep = reporter
+        self.t = _Tables()
+        self.fp = Fingerprint(data.root, data.layout)
+        for f in data.meta_files:
+            self.fp.file("meta", f)
+        self.seq_rows: list[dict[str, Any]] = []
+
+    def rel(self, p: Path) -> str:
+        return p.relative_to(self.root).as_posix()
+
+    # -- frames -------------------------------------------------------------------------
+    def _size(self, s: SequenceSource) -> tuple[int | None, int | None]:
+        if not s.frames:
+            return s.width, s.height
+        first = _image_size(s.frames[0])
+        if s.width is None or s.height is None:
+            w, h = first
+        else:
+            w, h = s.width, s.height
+        checks = [s.frames[0]] + ([s.frames[-1]] if len(s.frames) > 1 else [])
+        for f in checks:
+            got = first if f == s.frames[0] else _image_size(f)
+            if got != (w, h):
+                raise IvosError(f"frame is {got[0]}x{got[1]} but the sequence is {w}x{h} "
+                                "(session.json width/height or its first frame)", file=f)
+        return w, h
+
+    # -- one sequence -------------------------------------------------------------------
+    def sequence(self, s: SequenceSource) -> None:
+        self.fp.line("sequence", s.sequence_id)
+        for f in s.meta_files:
+            self.fp.file("meta", f)
+        names = [p.stem for p in s.frames]
+        self.fp.frames([p.name for p in s.frames], s.frame_bytes)
+        w, h = self._size(s)
+        annotated: set[int] = set()
+        mask_source = "none"
+        if s.annotation_path is not None:
+            annotated = self._regions(s, names, w, h)
+            mask_source = "regions"
+        elif s.mask_files:
+            annotated = self._masks(s, w, h)
+            mask_source = "files"
+        has_traj = self._trajectories(s)
+        for i, (p, n) in enumerate(zip(s.frames, names, strict=True)):
+            self.t.add("frames", sequence_id=s.sequence_id, frame_index=i, name=n,
+                       file=self.rel(p), timestamp_s=s.start_time_s + i / s.fps,
+                       annotated=i in annotated, width=w, height=h, bytes=s.frame_bytes[i])
+        row = dict(sequence_id=s.sequence_id, setting=s.setting, category=s.category,
+                   instance=s.instance, transformation=s.transformation,
+                   illumination=s.illumination, task=s.task, actor=s.actor, session=s.session,
+                   group=s.group, split=s.extra.get("split"), imagesets=list(s.imagesets),
+                   num_frames=len(s.frames), num_annotated=len(annotated), width=w, height=h,
+                   fps=s.fps, start_time_s=s.start_time_s,
+                   annotation_file=(None if s.annotation_path is None
+                                    else self.rel(s.annotation_path)),
+                   mask_source=mask_source, has_trajectory=has_traj)
+        self.seq_rows.append(row)
+
+    def _regions(self, s: SequenceSource, names: list[str], w: int | None,
+                 h: int | None) -> set[int]:
+        from ivos_bench.annotations import read_via
+        from ivos_bench.index.geometry import bbox_area
+
+        assert s.annotation_path is not None
+        ann = s.annotation_path
+        self.fp.file("annotation", ann)
+        project = read_via(ann, fps=s.fps)
+        by_name = {p.name: i for i, p in enumerate(s.frames)}
+        by_stem = {n: i for i, n in enumerate(names)}
+        keys: dict[tuple[str | None, str], str | None] = {}
+        pending: list[tuple[int, Any, tuple[str | None, str]]] = []
+        missing: list[str] = []
+        for r in project.regions:
+            if r.frame is not None:
+                fi: int | None = r.frame if 0 <= r.frame < len(s.frames) else None
+            else:
+                base = r.file.replace("\\", "/").rsplit("/", 1)[-1]
+                fi = by_name.get(base)
+                if fi is None:
+                    fi = by_stem.get(base.rsplit(".", 1)[0])
+            if fi is None:
+                missing.append(r.file if r.frame is None else f"{r.file} frame {r.frame}")
+                continue
+            role = r.role
+            if role is None:
+                self.rep.warn(f"{ann}: frame {r.file}, region {r.index}: no role attribute; "
+                              "taken as role object")
+                role = "object"
+            elif role not in ROLE_ORDER:
+                self.rep.warn(f"{ann}: frame {r.file}, region {r.index}: unknown role "
+                              f"{role!r} (object, distractor, human)")
+            inst = r.instance or None
+            key = (inst, role)
+            if key not in keys or keys[key] is None:
+                keys[key] = r.category or (category_of(inst) if inst else None)
+            pending.append((fi, r, key))
+        if missing:
+            raise IvosError(f"annotates {len(missing)} frame(s) missing on disk in frames/, "
+                            f"first {missing[0]!r}", file=ann, frame=missing[0])
+        order = sorted(keys, key=lambda k: (ROLE_ORDER.get(k[1], 3), k[1], k[0] or ""))
+        ids = {k: i + 1 for i, k in enumerate(order)}
+        frames_of: dict[int, set[int]] = {i: set() for i in ids.values()}
+        annotated: set[int] = set()
+        for fi, r, key in pending:
+            oid = ids[key]
+            frames_of[oid].add(fi)
+            annotated.add(fi)
+            x, y, bw, bh, area = bbox_area(r.shape)
+            pts = r.shape.points
+            self.t.add("regions", sequence_id=s.sequence_id, frame_index=fi, name=names[fi],
+                       region_index=r.index, object_id=oid, shape_kind=r.shape.kind.value,
+                       points_x=pts[:, 0].tolist(), points_y=pts[:, 1].tolist(),
+                       params=json.dumps(r.shape.params, sort_keys=True), bbox_x=x, bbox_y=y,
+                       bbox_w=bw, bbox_h=bh, area=area, category=r.category,
+                       instance=r.instance or None, role=key[1],
+                       attributes=json.dumps(r.attributes, sort_keys=True, default=str))
+        for key, oid in ids.items():
+            self.t.add("objects", sequence_id=s.sequence_id, object_id=oid, instance=key[0],
+                       category=keys[key], role=key[1], source_value=None,
+                       num_frames=len(frames_of[oid]))
+        return annotated
+
+    def _masks(self, s: SequenceSource, w: int | None, h: int | None) -> set[int]:
+        values: dict[int, set[int]] = {}  # pixel value -> frames
+        # DAVIS 2016 masks are grayscale 0/255, not palette: then 255 is the one object
+        grey_binary = True
+        for fi, m in sorted(s.mask_files.items()):
+            data = m.read_bytes()
+            self.fp.file("mask", m, data)
+            if s.mask_kind == "binary":
+                mw, mh = _image_size(m)
+                present = [255]
+            else:
+                arr, mode = _read_mask(m)
+                mh, mw = arr.shape[:2]
+                present = [int(v) for v in np.unique(arr) if v != 0]
+                grey_binary &= mode != "P" and set(present) <= {255}
+            if (mw, mh) != (w, h):
+                raise IvosError(f"mask is {mw}x{mh} but its frame is {w}x{h}", file=m,
+                                frame=s.frames[fi].name)
+            for v in present:
+                values.setdefault(v, set()).add(fi)
+            self.t.add("masks", sequence_id=s.sequence_id, frame_index=fi,
+                       name=s.frames[fi].stem, file=self.rel(m), kind=s.mask_kind,
+                       width=mw, height=mh)
+        kind = s.mask_kind or "palette"
+        if kind == "palette" and grey_binary:
+            kind = "binary"
+            col = self.t.cols["masks"]
+            for i in range(len(col["kind"]) - len(s.mask_files), len(col["kind"])):
+                col["kind"][i] = "binary"
+        self._mask_objects(s, kind, values)
+        return set(s.mask_files)
+
+    def _mask_objects(self, s: SequenceSource, kind: str, values: dict[int, set[int]]) -> None:
+        def add(oid: int, inst: str | None, cat: str | None, role: str | None, src: int,
+                frames: set[int]) -> None:
+            self.t.add("objects", sequence_id=s.sequence_id, object_id=oid, instance=inst,
+                       category=cat, role=role, source_value=src, num_frames=len(frames))
+
+        if kind == "binary":
+            frames = set().union(*values.values()) if values else set()
+            add(1, s.instance, s.category, "object", 255, frames)
+        elif kind == "semantic":
+            for oid, v in enumerate(sorted(values), start=1):
+                cat, inst = self.data.semantic_ids.get(v, (None, None))
+                if cat is None:
+                    self.rep.warn(f"{s.folder}: semantic id {v} is in no documented range "
+                                  "(bottle 3-6, bowl 7-11, mug 12-18)")
+                elif inst is None:
+                    self.rep.warn(f"{s.folder}: semantic id {v} ({cat}) has no instance "
+                                  "folder in Translation/Scale/Rotation")
+                add(oid, inst, cat, "object" if cat else None, v, values[v])
+        else:
+            for v in sorted(values):
+                if v == 255:
+                    continue  # void
+                add(v, None, None, "object", v, values[v])
+
+    def _trajectories(self, s: SequenceSource) -> bool:
+        from ivos_bench.trajectory import fit_spline, read_waypoints, sample
+
+        if s.waypoints_path is None and s.trajectory_path is None:
+            if s.setting == "task" and s.actor == "robot":
+                self.rep.warn(f"{s.folder}: robot task without waypoints.csv")
+            return False
+        limits_file = s.meta_files[0] if s.meta_files else None
+        nan7 = [None] * 7
+        if s.waypoints_path is not None:
+            self.fp.file("waypoints", s.waypoints_path)
+            wp = read_waypoints(s.waypoints_path, s.joint_limits, limits_file=limits_file)
+            for r, (t, q, line) in enumerate(zip(wp.t, wp.q, wp.lines, strict=True)):
+                self._traj_row(s, "waypoint", r, None, float(t), line, q.tolist(), nan7, nan7)
+            times = s.start_time_s + np.arange(len(s.frames)) / s.fps
+            pos, vel, acc = sample(fit_spline(wp), times)
+            for i in range(len(times)):
+                self._traj_row(s, "sample", i, i, float(times[i]), None, pos[i].tolist(),
+                               vel[i].tolist(), acc[i].tolist())
+        if s.trajectory_path is not None:
+            self.fp.file("trajectory", s.trajectory_path)
+            tr = read_waypoints(s.trajectory_path, s.joint_limits, limits_file=limits_file)
+            for r, (t, q, line) in enumerate(zip(tr.t, tr.q, tr.lines, strict=True)):
+                self._traj_row(s, "recorded", r, None, float(t), line, q.tolist(), nan7, nan7)
+        return True
+
+    def _traj_row(self, s: SequenceSource, kind: str, row: int, frame: int | None, t: float,
+                  line: int | None, q: list[Any], dq: list[Any], ddq: list[Any]) -> None:
+        vals: dict[str, Any] = {f"q{j + 1}": q[j] for j in range(7)}
+        vals.update({f"dq{j + 1}": dq[j] for j in range(7)})
+        vals.update({f"ddq{j + 1}": ddq[j] for j in range(7)})
+        self.t.add("trajectories", sequence_id=s.sequence_id, kind=kind, row=row,
+                   frame_index=frame, time_s=t, source_line=line, **vals)
+
+    # -- splits -------------------------------------------------------------------------
+    def splits(self, split_sets: list[SplitSet]) -> None:
+        for row in self.seq_rows:
+            if row["split"] is None:
+                row["split"] = primary_split(row, split_sets)
+            self.t.add("sequences", **row)
+        for set_name, split, sid in assign(self.seq_rows, split_sets):
+            self.t.add("splits", split_set=set_name, split=split, sequence_id=sid)
+
+
+def _progress(items: list[SequenceSource], enabled: bool | None) -> Any:
+    from tqdm import tqdm
+
+    disable = not sys.stderr.isatty() if enabled is None else not enabled
+    return tqdm(items, desc="index", unit="seq", disable=disable, file=sys.stderr)
+
+
+def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
+                strict: bool = False, force: bool = False,
+                split_sets: list[SplitSet] | None = None,
+                warn: Callable[[str], None] | None = None,
+                progress: bool | None = None) -> IndexInfo:
+    """Index the dataset at ``root`` into the folder ``out``; return its info.
+
+    ``layout`` overrides detection; ``strict`` turns warnings into errors; ``force``
+    replaces an existing ``out``; ``split_sets`` replaces the built-in split files of the
+    layout; ``warn`` receives each warning line; ``progress`` shows a bar (default: when
+    stderr is a terminal).
+    """
+    root_p = Path(root).resolve()
+    rep = Reporter(strict, warn)
+    data = load_layout(root_p, layout)
+    for w in data.warnings:
+        rep.warn(w)
+    b = _Builder(data, rep)
+    for s in _progress(data.sequences, progress):
+        b.sequence(s)
+    sets = default_split_sets(data.layout) if split_sets is None else split_sets
+    b.splits(sets)
+    counts = {name: b.t.count(name) for name in TABLES}
+    counts["annotated_frames"] = sum(bool(a) for a in b.t.cols["frames"]["annotated"])
+    info = IndexInfo(schema_version=SCHEMA_VERSION, name=data.name, layout=data.layout,
+                     root=str(root_p), fingerprint=b.fp.hexdigest(), counts=counts,
+                     split_sets=[s.name for s in sets], created_by=f"ivos-bench {__version__}")
+    with atomic_dir(out, force=force) as tmp:
+        for name in TABLES:
+            pq.write_table(b.t.arrow(name), tmp / f"{name}.parquet", compression="zstd")
+        write_text(tmp / INFO_PATH, info.to_json())
+    return info

@@ -1,0 +1,107 @@
+"""What every layout loader returns: the dataset's sequences and where their files are.
+
+Loaders only list folders and read small metadata files (session.json, ImageSets); the
+index build reads annotations, mask files and trajectories.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ivos_bench.errors import IvosError
+
+
+@dataclass
+class SequenceSource:
+    """One sequence as found on disk.
+
+    ``frames`` are absolute paths sorted by name (frame index = position) with their byte
+    sizes; ``width``/``height`` the size metadata states (None: read from the first frame);
+    ``annotation_path`` a VIA file (raw layout) and ``mask_files`` frame index -> mask file
+    (release, DAVIS) whose pixel values are ``mask_kind``: ``binary`` (0 / 255 = the one
+    object), ``semantic`` (release task instance ids) or ``palette`` (DAVIS object ids).
+    ``meta_files`` are small files whose bytes enter the fingerprint (session.json).
+    """
+
+    sequence_id: str
+    setting: str
+    folder: Path
+    frames: list[Path]
+    frame_bytes: list[int]
+    fps: float
+    start_time_s: float = 0.0
+    category: str | None = None
+    instance: str | None = None
+    transformation: str | None = None
+    illumination: str | None = None
+    task: str | None = None
+    actor: str | None = None
+    session: str | None = None
+    group: str | None = None
+    width: int | None = None
+    height: int | None = None
+    annotation_path: Path | None = None
+    mask_files: dict[int, Path] = field(default_factory=dict)
+    mask_kind: str | None = None
+    waypoints_path: Path | None = None
+    trajectory_path: Path | None = None
+    joint_limits: list[list[float]] | None = None
+    imagesets: list[str] = field(default_factory=list)
+    meta_files: list[Path] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class LoadedDataset:
+    """A dataset folder read by a loader: ``layout`` raw|release|davis, sequences sorted by id,
+    ``warnings`` (text, located) found while listing, ``meta_files`` dataset-level files
+    for the fingerprint, ``semantic_ids`` (release) pixel value -> (category, instance)."""
+
+    layout: str
+    name: str
+    root: Path
+    sequences: list[SequenceSource]
+    warnings: list[str] = field(default_factory=list)
+    meta_files: list[Path] = field(default_factory=list)
+    semantic_ids: dict[int, tuple[str, str | None]] = field(default_factory=dict)
+
+
+_TRAILING_DIGITS = re.compile(r"\d+$")
+
+
+def category_of(instance: str) -> str:
+    """The instance name without its trailing digits (``bottle2`` -> ``bottle``)."""
+    return _TRAILING_DIGITS.sub("", instance) or instance
+
+
+def natural_key(name: str) -> tuple[Any, ...]:
+    """Sort key that orders digit runs numerically (``bottle2`` < ``bottle10``)."""
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", name))
+
+
+def subdirs(folder: Path) -> list[Path]:
+    """Visible sub-folders of ``folder`` sorted by name (none when it is missing)."""
+    if not folder.is_dir():
+        return []
+    return sorted((p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")),
+                  key=lambda p: p.name)
+
+
+def match_masks(frames: list[Path], mask_dir: Path) -> dict[int, Path]:
+    """Frame index -> mask file (``.png`` in ``mask_dir`` named like the frame); a mask
+    whose frame is missing is an IvosError."""
+    by_stem = {p.stem: i for i, p in enumerate(frames)}
+    out: dict[int, Path] = {}
+    if not mask_dir.is_dir():
+        return out
+    for m in sorted(mask_dir.iterdir()):
+        if m.name.startswith(".") or m.suffix.lower() != ".png":
+            continue
+        i = by_stem.get(m.stem)
+        if i is None:
+            raise IvosError(f"mask without a frame: no image {m.stem}.* beside it", file=m)
+        out[i] = m
+    return out
