@@ -345,9 +345,10 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
     video = {f.name: f.is_video for f in files}
     regions: list[Region] = []
     segments: list[TemporalSegment] = []
-    counts: dict[str, int] = {}
+    counts: dict[tuple[str, Any], int] = {}  # region index is per file and video time
     for name, z, xy, av, line in rows:
-        idx = counts.get(name, 0)
+        key = (name, z[0] if isinstance(z, list) and len(z) == 1 else None)
+        idx = counts.get(key, 0)
         try:
             if not isinstance(z, list) or not isinstance(xy, list):
                 raise ctx.error("metadata z and xy must be lists", name, idx, line)
@@ -381,9 +382,9 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
                 if fps:
                     frame = round(time * fps)
             regions.append(_make_region(name, shape, idx, attrs, frame, time))
-            counts[name] = idx + 1
+            counts[key] = idx + 1
         except _Skip:
-            counts[name] = idx + 1
+            counts[key] = idx + 1
     out_files = [ViaFile(f.name, f.size, file_attrs.get(f.name, {}), video.get(f.name, False))
                  for f in files]
     return ViaProject(3, variant, out_files, regions, segments, dict(table), ctx.path)

@@ -90,7 +90,9 @@ def _regions_by_file(project: ViaProject) -> dict[str, list[Region]]:
     for r in project.regions:
         out.setdefault(r.file, []).append(r)
     for rs in out.values():
-        rs.sort(key=lambda r: r.index)  # stable: equal indices keep list order
+        # by video frame/time, then index (stable: equal keys keep list order)
+        rs.sort(key=lambda r: (-1 if r.frame is None else r.frame,
+                               -1.0 if r.time is None else r.time, r.index))
     return out
 
 
