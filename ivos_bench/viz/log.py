@@ -177,7 +177,7 @@ def probability_to_u8(prob: np.ndarray) -> np.ndarray:
     if np.issubdtype(prob.dtype, np.floating):
         if not np.all(np.isfinite(prob)) or prob.min(initial=0.0) < 0 or prob.max(initial=0.0) > 1:
             raise IvosError("a probability map must hold finite values in [0, 1]")
-        return np.rint(prob * 255.0).astype(np.uint8)
+        return np.rint(prob.astype(np.float64) * 255.0).astype(np.uint8)
     raise IvosError(f"a probability map must be float or uint8/uint16, got {prob.dtype}")
 
 

@@ -29,7 +29,7 @@ def selection_slug(selection: Any) -> str:
     """A file-name-safe name of a selection: ``split-scale_instance-bottle2``, ``all``."""
     sel = _as_selection(selection)
     parts = [f"{k}-{'+'.join(v)}" for k, v in sel.as_dict().items() if k != "splits_files"]
-    slug = re.sub(r"[^A-Za-z0-9.+=-]+", "-", "_".join(parts)).strip("-")
+    slug = re.sub(r"[^A-Za-z0-9._+=-]+", "-", "_".join(parts)).strip("-")
     return (slug or "all")[:120]
 
 

@@ -87,14 +87,6 @@ def _pngs(folder: Path) -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.png")) if p.is_file()}
 
 
-def _run_name(path: Path, info: dict[str, Any]) -> str:
-    seg = info.get("segmenter") if isinstance(info.get("segmenter"), dict) else None
-    base = path.name or "run"
-    if seg and seg.get("name"):
-        return base if base == seg["name"] else f"{base} ({seg['name']})"
-    return base
-
-
 def _read_scores(path: Path) -> pd.DataFrame:
     if not path.is_file():
         return pd.DataFrame(columns=[*_SCORE_COLUMNS, "instance"])
@@ -127,7 +119,8 @@ def _pseudo_sets(path: Path, info: dict[str, Any]) -> list[PseudoLabelSet]:
 
 
 def load_run(path: str | Path, name: str | None = None) -> Run:
-    """Open a ``RUN_DIR``. ``run.json`` is required; every other part is optional."""
+    """Open a ``RUN_DIR``. ``run.json`` is required; every other part is optional.
+    ``name`` (default: the folder's name) labels the run's entities, views and series."""
     path = Path(path)
     meta = path / "run.json"
     if not meta.is_file():
@@ -138,5 +131,5 @@ def load_run(path: str | Path, name: str | None = None) -> Run:
         raise InputUnreadable(f"cannot read run.json: {exc}", file=meta) from exc
     if not isinstance(info, dict) or info.get("schema") not in (None, "ivos-bench-run"):
         raise IvosError("not an ivos-bench run.json", file=meta)
-    return Run(path=path, name=name or _run_name(path, info), info=info,
+    return Run(path=path, name=name or path.resolve().name or "run", info=info,
                scores=_read_scores(path / "scores.parquet"), pseudo_labels=_pseudo_sets(path, info))

@@ -1,0 +1,69 @@
+"""Class ids and colours: stable, within rerun's u16, and never mixing the reserved ranges."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ivos_bench.viz import classes as C
+
+names = st.text(alphabet="abcdefghijklmnopqrstuvwxyz_-0123456789", min_size=1, max_size=16)
+
+
+def test_known_categories_and_instances_have_fixed_ids() -> None:
+    assert C.category_class_id("apple") == 101
+    assert C.category_class_id("yogurt") == 112
+    assert C.instance_class_id("bottle2") == 1302
+    assert C.instance_class_id("mug6") == 1000 + 100 * 10 + 6
+    assert C.object_class_id(None, None, "human") == C.ROLE_IDS["human"]
+    assert C.object_class_id(None, "mug", "object") == C.category_class_id("mug")
+    assert C.object_class_id("mug3", "mug", "object") == C.instance_class_id("mug3")
+    assert C.object_class_id(None, None, None) == C.FOREGROUND
+
+
+def test_every_ivos_instance_is_distinct() -> None:
+    ids = {C.instance_class_id(f"{c}{n}") for c in C.CATEGORIES for n in range(1, 10)}
+    assert len(ids) == len(C.CATEGORIES) * 9
+
+
+@given(names)
+def test_unknown_instances_stay_out_of_reserved_ranges(name: str) -> None:
+    cid = C.instance_class_id(name)
+    assert 0 <= cid <= 65535
+    category, number = C._split_instance(name)
+    if category in C.CATEGORIES and number is not None and number < 100:
+        assert 1100 <= cid < 2300
+    else:
+        assert 2300 <= cid <= 65535
+
+
+@given(names)
+def test_unknown_categories_stay_in_their_range(name: str) -> None:
+    cid = C.category_class_id(name)
+    assert (101 <= cid <= 112) if name in C.CATEGORIES else (200 <= cid < 1000)
+
+
+@given(st.lists(names, max_size=8), st.lists(names, max_size=4))
+def test_class_table_is_sorted_unique_and_order_free(instances: list[str],
+                                                      categories: list[str]) -> None:
+    table = C.class_table(instances, categories)
+    ids = [c.id for c in table]
+    assert ids == sorted(set(ids))
+    assert table == C.class_table(list(reversed(instances)), list(reversed(categories)))
+    for c in table:
+        assert all(0 <= v <= 255 for v in c.color)
+    by_id = {c.id: c.label for c in table}
+    for inst in instances:
+        assert C.instance_class_id(inst) in by_id
+
+
+def test_ids_do_not_depend_on_the_process_hash_seed() -> None:
+    code = ("from ivos_bench.viz.classes import instance_class_id as i, instance_color as c;"
+            "print(i('widget7'), i('zz'), c('widget7'))")
+    outs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           env={"PYTHONHASHSEED": seed}, check=True).stdout
+            for seed in ("1", "2")}
+    assert len(outs) == 1
