@@ -29,7 +29,7 @@ import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
-from typing import IO
+from typing import IO, Any
 
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import InputUnreadable, IvosError
@@ -425,3 +425,136 @@ def _copy_hashing(src: Path | bytes, dst: IO[bytes]) -> str:
             digest.update(chunk)
             dst.write(chunk)
     return digest.hexdigest()
+
+
+# --------------------------------------------------------------------------- submit
+
+
+@dataclass(frozen=True)
+class PackSummary:
+    """What :func:`pack_submission` wrote: prediction files, sequences, the zip's sha256."""
+
+    path: Path
+    files: int
+    sequences: int
+    sha256: str
+
+
+def _progress(items: list[Any], desc: str) -> Any:
+    import sys
+
+    from tqdm import tqdm
+
+    return tqdm(items, desc=desc, unit="frame", file=sys.stderr,
+                disable=not sys.stderr.isatty(), leave=False)
+
+
+def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str, Path]:
+    """Check a results folder against the plan ``units`` on index ``idx`` and return
+    {``<sequence_id>/<name>.png``: file} of every prediction in it.
+
+    Refused (IvosError naming the file and frame): a scored frame without a prediction; a
+    prediction of the wrong size, not a label PNG, or with values that are not the
+    sequence's object ids (0/255 stands for the one scored object); a file that is not a
+    ``.png`` of a frame of the index, or a link.
+    """
+    from ivos_bench.evaluate import prediction_path
+    from ivos_bench.masks import read_label_png
+    from ivos_bench.metrics.labels import prediction_labels
+
+    results_dir = Path(results_dir)
+    if not results_dir.is_dir():
+        raise IvosError("the run has no predictions/ folder", file=results_dir)
+    scored: dict[tuple[str, int], set[int]] = {}
+    for unit in units:
+        for ev in unit.evaluations:
+            for f in ev.frame_indices:
+                scored.setdefault((ev.sequence_id, int(f)), set()).update(
+                    int(o) for o in ev.object_ids)
+    frames: dict[str, dict[int, tuple[str, int, int]]] = {}
+    allowed: dict[str, set[int]] = {}
+    for seq in sorted({s for s, _ in scored}):
+        table = idx.frames(sequence=seq)
+        frames[seq] = {int(r["frame_index"]): (str(r["name"]), int(r["height"]), int(r["width"]))
+                       for r in table.to_dict(orient="records")}
+        allowed[seq] = {int(o) for o in idx.objects(sequence=seq)["object_id"]}
+    missing = [(s, f) for s, f in sorted(scored)
+               if not prediction_path(results_dir, s, frames[s][f][0]).is_file()]
+    if missing:
+        seq, f = missing[0]
+        raise IvosError(f"{len(missing)} scored frame(s) have no prediction, e.g. "
+                        f"{seq}/{frames[seq][f][0]}.png", file=results_dir, frame=f)
+    for seq, f in _progress(sorted(scored), "checking predictions"):
+        name, height, width = frames[seq][f]
+        path = prediction_path(results_dir, seq, name)
+        arr = read_label_png(path)
+        if arr.shape != (height, width):
+            raise IvosError(f"prediction is {arr.shape[1]}x{arr.shape[0]}, the frame is "
+                            f"{width}x{height}", file=path, frame=f)
+        prediction_labels(arr, sorted(scored[(seq, f)]), allowed_ids=allowed[seq],
+                          source=path, frame=f)
+    return _index_files(results_dir, idx)
+
+
+def _index_files(results_dir: Path, idx: Any) -> dict[str, Path]:
+    """Every file of the results folder, each checked to be a PNG of a frame of the index."""
+    names: dict[str, set[str]] = {}
+    for seq, name in zip(idx.frames()["sequence_id"], idx.frames()["name"], strict=True):
+        names.setdefault(str(seq), set()).add(str(name))
+    found: dict[str, Path] = {}
+    for path in sorted(results_dir.rglob("*")):
+        rel = path.relative_to(results_dir).as_posix()
+        if path.is_symlink():
+            raise IvosError("a prediction is a symbolic link; links are not packed", file=path)
+        if path.is_dir():
+            continue
+        seq, _, file_name = rel.rpartition("/")
+        stem, dot, ext = file_name.rpartition(".")
+        if not dot or ext != "png":
+            raise IvosError("not a .png prediction (a results folder holds "
+                            "<sequence_id>/<name>.png only)", file=path)
+        if seq not in names or stem not in names[seq]:
+            raise IvosError(f"not a frame of the index (sequence {seq or '-'!r}, name "
+                            f"{stem!r})", file=path)
+        found[rel] = path
+    return found
+
+
+def pack_submission(run_dir: str | Path, out: str | Path, *,
+                    index: str | Path | None = None) -> PackSummary:
+    """Check the run at ``run_dir`` and write the submission zip ``out``.
+
+    The run must be complete, not an oracle, cover whole splits and match its index
+    (``index``, else the one run.json names; one is required): same dataset fingerprint,
+    the protocol's plan; then :func:`check_predictions`. The zip holds ``run.json``,
+    ``predictions/...`` and ``SHA256SUMS``, written by :func:`write_zip` (same run, same
+    bytes).
+    """
+    from ivos_bench.leaderboard.from_run import raise_missing_index
+    from ivos_bench.leaderboard.run_record import (
+        check_complete,
+        check_not_oracle,
+        check_plan,
+        check_whole_splits,
+        open_run_index,
+        plan_of,
+        read_run,
+    )
+
+    run = read_run(run_dir)
+    check_not_oracle(run)
+    check_complete(run)
+    check_whole_splits(run)
+    idx = open_run_index(run, index)
+    if idx is None:
+        raise_missing_index(run)
+    units = plan_of(run, idx)
+    check_plan(run, units)
+    predictions = check_predictions(run.run_dir / PREDICTIONS, idx, units)
+    files: dict[str, Path | bytes] = {f"{PREDICTIONS}/{rel}": p for rel, p in predictions.items()}
+    files[RUN_JSON] = run.path
+    out = Path(out)
+    write_zip(out, files)
+    digest = hashlib.sha256(out.read_bytes()).hexdigest()
+    sequences = len({rel.rpartition("/")[0] for rel in predictions})
+    return PackSummary(out, len(predictions), sequences, digest)

@@ -24,6 +24,8 @@ VERBS: dict[str, tuple[str, str]] = {
     "train": ("ivos_bench.cli.train:train", "Train the MotAdapt teacher or student networks on an index."),
     "run": ("ivos_bench.cli.run:run", "Run a segmenter under a protocol into RUN_DIR."),
     "evaluate": ("ivos_bench.cli.evaluate:evaluate", "Score a results folder or submission zip with DAVIS J/F, mIoU, FBMS."),
+    "leaderboard": ("ivos_bench.cli.leaderboard:leaderboard", "Add checked runs to the leaderboard, show rankings, render pages."),
+    "submit": ("ivos_bench.cli.submit:submit", "Check a run's predictions and pack a deterministic submission zip."),
     "view": ("ivos_bench.cli.view:view", "Browse sequences, ground truth, runs and trajectories in rerun."),
 }
 
