@@ -20,6 +20,9 @@ from ivos_bench.errors import IvosError
 VERBS: dict[str, tuple[str, str]] = {
     "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
     "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
+    "index": ("ivos_bench.cli.index:index", "Build the unified Parquet index of a dataset folder."),
+    "info": ("ivos_bench.cli.info:info", "Summarize an index: sequences, frames, annotations, trajectories."),
+    "export": ("ivos_bench.cli.export:export", "Export an index (or a selection) to DAVIS or COCO."),
     "segmenters": ("ivos_bench.cli.segmenters:segmenters", "List installed segmenters."),
     "train": ("ivos_bench.cli.train:train", "Train the MotAdapt teacher or student networks on an index."),
     "run": ("ivos_bench.cli.run:run", "Run a segmenter under a protocol into RUN_DIR."),
