@@ -1,0 +1,36 @@
+"""``ivos-bench index ROOT -o INDEX``: build the unified Parquet index of a dataset."""
+
+from __future__ import annotations
+
+import click
+
+
+@click.command("index")
+@click.argument("root", type=click.Path(file_okay=False))
+@click.option("-o", "--output", "output", required=True, type=click.Path(),
+              help="Index folder to write (atomically).")
+@click.option("--layout", type=click.Choice(["raw", "release", "davis"]), default=None,
+              help="Layout of ROOT (default: detected).")
+@click.option("--strict", is_flag=True, help="Turn warnings into errors.")
+@click.option("--force", is_flag=True, help="Replace an existing index folder.")
+@click.option("--splits-file", "splits_files", multiple=True,
+              type=click.Path(exists=True), help="Split file or folder to apply instead of "
+              "the built-in ones for the layout (repeatable).")
+def index(root: str, output: str, layout: str | None, strict: bool, force: bool,
+          splits_files: tuple[str, ...]) -> None:
+    """Index the dataset at ROOT (IVOS raw, IVOS release or DAVIS) into INDEX.
+
+    Writes meta/info.json and the Parquet tables of docs/index-schema.md. Warnings go
+    to stderr; re-indexing an unchanged dataset gives byte-identical files.
+    """
+    from ivos_bench.index.build import build_index
+    from ivos_bench.index.splits import load_split_paths
+
+    sets = load_split_paths(splits_files) if splits_files else None
+    info = build_index(root, output, layout=layout, strict=strict, force=force,
+                       split_sets=sets, warn=lambda m: click.echo(f"warning: {m}", err=True))
+    c = info.counts
+    click.echo(f"{output}: {info.layout} dataset {info.name!r}: {c['sequences']} sequences, "
+               f"{c['frames']} frames ({c['annotated_frames']} annotated), {c['objects']} "
+               f"objects, {c['regions']} regions, {c['masks']} mask files, "
+               f"{c['trajectories']} trajectory rows; fingerprint {info.fingerprint[:16]}")

@@ -1,0 +1,89 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from ivos_layout_builders import make_davis, make_raw
+from PIL import Image
+
+from ivos_bench.cli import main
+from ivos_bench.index.api import open_index
+
+
+def run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out = capsys.readouterr()
+    return int(exc.value.code or 0), out.out, out.err
+
+
+def test_index_info_export_roundtrip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    root = make_raw(tmp_path / "ds")
+    code, out, err = run(["index", str(root), "-o", str(tmp_path / "idx")], capsys)
+    assert code == 0, err
+    assert "6 sequences, 36 frames (23 annotated)" in out
+    code, out, _ = run(["info", str(tmp_path / "idx"), "--json", "--split", "scale,tasks"], capsys)
+    s = json.loads(out)
+    assert s["totals"] == {"sequences": 2, "frames": 12, "annotated_frames": 7}
+    assert s["split"]["tasks"]["annotated_frames"] == 3
+    assert s["actor"] == {"robot": {"sequences": 1, "frames": 6, "annotated_frames": 3}}
+    assert s["trajectories"] == {"sequences": 1, "waypoint": 4, "sample": 6, "recorded": 4}
+    code, out, _ = run(["info", str(tmp_path / "idx"), "--category", "mug"], capsys)
+    assert code == 0 and "1 sequences, 6 frames, 4 annotated" in out
+
+    code, out, err = run(["export", str(tmp_path / "idx"), "--to", "davis", "-o",
+                          str(tmp_path / "davis"), "--split", "tasks"], capsys)
+    assert code == 0, err
+    name = "tasks__pouring__robot__s01"
+    d = tmp_path / "davis"
+    assert (d / "ImageSets/tiny-raw/tasks.txt").read_text() == name + "\n"
+    assert len(list((d / "JPEGImages/480p" / name).iterdir())) == 6
+    idx = open_index(tmp_path / "idx")
+    png = np.asarray(Image.open(d / "Annotations/480p" / name / "000003.png"))
+    np.testing.assert_array_equal(png, idx.mask("tasks/pouring/robot/s01", 3))
+    # the export is itself a DAVIS dataset that indexes back to the same masks
+    code, _, err = run(["index", str(d), "-o", str(tmp_path / "idx2")], capsys)
+    assert code == 0, err
+    back = open_index(tmp_path / "idx2")
+    assert back.sequence_ids(split="tasks") == [name]
+    np.testing.assert_array_equal(back.mask(name, 3), idx.mask("tasks/pouring/robot/s01", 3))
+
+
+def test_export_coco_rle_decodes_to_masks(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from ivos_bench.masks import rle_decode
+
+    root = make_davis(tmp_path / "ds")
+    run(["index", str(root), "-o", str(tmp_path / "idx")], capsys)
+    code, _, err = run(["export", str(tmp_path / "idx"), "--to", "coco", "-o",
+                          str(tmp_path / "coco"), "--sequence", "dogs", "--symlink"], capsys)
+    assert code == 0, err
+    doc = json.loads((tmp_path / "coco/annotations.json").read_text())
+    assert len(doc["images"]) == 4 and len(doc["annotations"]) == 8
+    idx = open_index(tmp_path / "idx")
+    for a in doc["annotations"]:
+        img = doc["images"][a["image_id"] - 1]
+        m = rle_decode(a["segmentation"], img["height"], img["width"])
+        np.testing.assert_array_equal(m, idx.mask("dogs", img["frame_index"]) == a["object_id"])
+        assert a["area"] == int(m.sum())
+    assert (tmp_path / "coco/images/dogs/00000.jpg").is_symlink()
+
+
+def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "empty").mkdir()
+    code, _, err = run(["index", str(tmp_path / "empty"), "-o", str(tmp_path / "idx")], capsys)
+    assert code == 2 and err.startswith("error: ") and "unknown layout" in err
+    assert len(err.strip().splitlines()) == 1
+    code, _, err = run(["info", str(tmp_path / "empty")], capsys)
+    assert code == 2 and "not an ivos-bench index" in err
+    root = make_raw(tmp_path / "ds")
+    meta = root / "teaching/mug/mug1/translation/indoor/session.json"
+    m = json.loads(meta.read_text())
+    m["num_frames"] = 3
+    meta.write_text(json.dumps(m))
+    code, _, err = run(["index", str(root), "-o", str(tmp_path / "i"), "--strict"], capsys)
+    assert code == 1 and "num_frames" in err and "--strict" in err
+    code, _, err = run(["index", str(root), "-o", str(tmp_path / "i")], capsys)
+    assert code == 0 and err.startswith("warning: ")
