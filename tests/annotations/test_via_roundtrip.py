@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import random
 from pathlib import Path
@@ -163,10 +164,8 @@ def _must_only_raise_ivos(tmp_path: Path, text: str) -> None:
     path = tmp_path / "fuzz"
     path.write_text(text, encoding="utf-8", errors="surrogatepass")
     for fn in (lambda: read_via(path, fps=25.0), lambda: parse_via(path, issues=[])):
-        try:
+        with contextlib.suppress(IvosError):
             fn()
-        except IvosError:
-            pass
 
 
 def test_mutated_examples_only_raise_ivos_errors(tmp_path):
@@ -207,7 +206,5 @@ def test_structurally_random_json_only_raises_ivos_errors(tmp_path, value):
 def test_random_bytes_only_raise_ivos_errors(tmp_path, data):
     path = tmp_path / "bytes"
     path.write_bytes(data)
-    try:
+    with contextlib.suppress(IvosError):
         read_via(path)
-    except IvosError:
-        pass
