@@ -49,24 +49,30 @@ def make_colorwheel() -> np.ndarray:
 
 
 _WHEEL = make_colorwheel()
+_WHEEL01 = (_WHEEL / 255.0).astype(np.float32)
 
 
 def flow_uv_to_colors(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Colour-code normalised flow (magnitude 1 = fully saturated) as uint8 (H, W, 3) RGB."""
+    """Colour-code normalised flow (magnitude 1 = fully saturated) as uint8 (H, W, 3) RGB.
+
+    Computed in float32 for speed; it matches the float64 reference to within 1 level.
+    """
+    u = np.asarray(u, np.float32)
+    v = np.asarray(v, np.float32)
     ncols = _WHEEL.shape[0]
     rad = np.sqrt(u * u + v * v)
-    a = np.arctan2(-v, -u) / np.pi
-    fk = (a + 1) / 2 * (ncols - 1)
-    k0 = np.floor(fk).astype(np.int64)
+    fk = (np.arctan2(-v, -u) * np.float32(1 / np.pi) + 1) * np.float32((ncols - 1) / 2)
+    k0 = fk.astype(np.int32)  # fk >= 0: truncation is floor
+    f = fk - k0
     k1 = k0 + 1
     k1[k1 == ncols] = 0
-    f = fk - k0
-    out = np.empty((*u.shape, 3), np.uint8)
     inside = rad <= 1
+    out = np.empty((*u.shape, 3), np.uint8)
     for i in range(3):
-        col = (1 - f) * _WHEEL[k0, i] / 255.0 + f * _WHEEL[k1, i] / 255.0
-        col = np.where(inside, 1 - rad * (1 - col), col * 0.75)
-        out[..., i] = np.floor(255 * col).astype(np.uint8)
+        w = _WHEEL01[:, i]
+        col = w[k0] + f * (w[k1] - w[k0])
+        col = np.where(inside, 1 - rad * (1 - col), col * np.float32(0.75))
+        out[..., i] = (255 * col).astype(np.uint8)  # col >= 0: truncation is floor
     return out
 
 
@@ -76,7 +82,7 @@ def flow_to_color(flow: np.ndarray, max_flow: float | None = None) -> np.ndarray
     The magnitude is divided by ``max_flow`` when given, else by the image's largest
     magnitude (+1e-5, so zero flow is white). Non-finite vectors are drawn black.
     """
-    flow = np.asarray(flow, dtype=np.float64)
+    flow = np.asarray(flow, dtype=np.float32)
     if flow.ndim != 3 or flow.shape[2] != 2:
         raise ValueError(f"flow must be (H, W, 2), got {flow.shape}")
     u, v = flow[..., 0], flow[..., 1]

@@ -27,7 +27,7 @@ class NetConfig:
     name: str = "lite"
     stride: int = 4
     width: int = 32
-    student_blocks: int = 6
+    student_blocks: int = 8
     stream_blocks: int = 3
     fused_blocks: int = 3
     dilations: tuple[int, ...] = (1, 2, 4, 8)

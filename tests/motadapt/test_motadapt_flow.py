@@ -86,3 +86,29 @@ def test_dis_flow_recovers_a_shift() -> None:
     assert len(flows) == 2
     assert np.median(flows[1][20:60, 20:80, 0]) == pytest.approx(3, abs=0.5)
     assert frame_flows([base])[0].shape == (80, 100, 2)
+
+
+def _reference_color(flow: np.ndarray) -> np.ndarray:
+    """The float64 reference (Middlebury computeColor / flow_vis), pixel by pixel."""
+    w = make_colorwheel()
+    u, v = flow[..., 0].astype(np.float64), flow[..., 1].astype(np.float64)
+    m = np.sqrt(u * u + v * v).max() + 1e-5
+    out = np.zeros((*u.shape, 3), np.uint8)
+    for (y, x), _ in np.ndenumerate(u):
+        uu, vv = u[y, x] / m, v[y, x] / m
+        rad = np.hypot(uu, vv)
+        fk = (np.arctan2(-vv, -uu) / np.pi + 1) / 2 * 54
+        k0 = int(np.floor(fk))
+        k1 = (k0 + 1) % 55
+        f = fk - k0
+        for i in range(3):
+            col = (1 - f) * w[k0, i] / 255 + f * w[k1, i] / 255
+            col = 1 - rad * (1 - col) if rad <= 1 else col * 0.75
+            out[y, x, i] = int(np.floor(255 * col))
+    return out
+
+
+def test_matches_float64_reference_within_one_level() -> None:
+    flow = np.random.default_rng(1).normal(0, 4, (12, 15, 2)).astype(np.float32)
+    diff = np.abs(flow_to_color(flow).astype(int) - _reference_color(flow).astype(int))
+    assert diff.max() <= 1 and (diff > 0).mean() < 0.01
