@@ -1,0 +1,32 @@
+"""``ivos-bench synth``: write a synthetic IVOS world in the real on-disk formats."""
+
+from __future__ import annotations
+
+import click
+
+
+@click.command("synth")
+@click.argument("out", type=click.Path(file_okay=False, path_type=str))
+@click.option("--preset", type=click.Choice(["tiny", "small", "full"]), default="small",
+              show_default=True,
+              help="World size: tiny (tests), small (demo), full (paper counts).")
+@click.option("--seed", type=int, default=0, show_default=True,
+              help="Random seed; same seed -> same bytes.")
+@click.option("--layout", type=click.Choice(["raw", "release", "davis"]), default="raw",
+              show_default=True,
+              help="raw: IVOS curator layout; release: IVOS release; davis: DAVIS training videos.")
+@click.option("--via-version", type=click.Choice(["1", "2", "3"]), default="2", show_default=True,
+              help="VIA version of the raw layout's annotation files.")
+@click.option("--via-format", type=click.Choice(["json", "csv"]), default="json",
+              show_default=True, help="VIA file format of the raw layout's annotations.")
+@click.option("--force", is_flag=True, help="Replace OUT if it exists and is not empty.")
+def synth(out: str, preset: str, seed: int, layout: str, via_version: str, via_format: str,
+          force: bool) -> None:
+    """Write the synthetic world of PRESET and SEED to folder OUT (docs/data-layout.md)."""
+    from ivos_bench.synth import generate
+
+    result = generate(out, preset, seed, layout, int(via_version), via_format, force)
+    click.echo(f"wrote {result.path} ({result.layout} layout, preset {result.preset}, "
+               f"seed {result.seed}): {result.sequences} sequences, {result.frames} frames, "
+               f"{result.annotated_frames} annotated, {result.regions} regions "
+               f"in {result.seconds:.1f} s")

@@ -1,0 +1,65 @@
+"""The synthetic IVOS world: teaching videos, manipulation tasks (human and KUKA robot)
+and DAVIS-style training videos, written in the real on-disk layouts with exact ground
+truth (docs/data-layout.md, docs/synth.md).
+
+Public API: :func:`generate`, :data:`PRESETS` / :class:`Preset`, and for in-memory use
+``ivos_bench.synth.scenes.render_teaching/render_task/render_davis``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ivos_bench.atomic import atomic_dir
+from ivos_bench.errors import IvosError
+from ivos_bench.synth.presets import PRESETS, Preset, get_preset
+
+__all__ = ["LAYOUTS", "PRESETS", "Preset", "SynthResult", "generate"]
+
+LAYOUTS = ("raw", "release", "davis")
+
+
+@dataclass(frozen=True)
+class SynthResult:
+    """What :func:`generate` wrote: counts and wall time (seconds)."""
+
+    path: Path
+    preset: str
+    seed: int
+    layout: str
+    sequences: int
+    frames: int
+    annotated_frames: int
+    regions: int
+    seconds: float
+
+
+def generate(out: str | Path, preset: str | Preset = "small", seed: int = 0, layout: str = "raw",
+             via_version: int = 2, via_format: str = "json", force: bool = False,
+             progress: bool | None = None) -> SynthResult:
+    """Write the world of ``preset`` and ``seed`` to folder ``out`` in ``layout`` (``raw``,
+    ``release`` or ``davis``); raw annotations as VIA ``via_version`` (1, 2, 3) in
+    ``via_format`` (``json`` or ``csv``). Same arguments -> same bytes. ``out`` that exists
+    and is not empty is refused unless ``force``; a failed run leaves ``out`` untouched.
+    ``progress``: show a bar on stderr (None: when stderr is a terminal)."""
+    from ivos_bench.synth.writers import WRITERS
+
+    try:
+        p = preset if isinstance(preset, Preset) else get_preset(preset)
+    except KeyError as exc:
+        raise IvosError(str(exc.args[0])) from None
+    if layout not in LAYOUTS:
+        raise IvosError(f"unknown layout {layout!r} (use {', '.join(LAYOUTS)})")
+    if via_version not in (1, 2, 3) or via_format not in ("json", "csv"):
+        raise IvosError(f"cannot write VIA version {via_version} as {via_format!r} "
+                        "(versions 1, 2, 3; formats json, csv)")
+    t0 = time.perf_counter()
+    with atomic_dir(out, force=force) as tmp:
+        if layout == "raw":
+            counts = WRITERS["raw"](tmp, p, seed, via_version, via_format, progress)
+        else:
+            counts = WRITERS[layout](tmp, p, seed, progress)
+    return SynthResult(Path(out), p.name, seed, layout, counts.sequences, counts.frames,
+                       counts.annotated_frames, counts.regions, time.perf_counter() - t0)

@@ -1,0 +1,269 @@
+"""Writers of the three on-disk layouts (docs/data-layout.md) from rendered sequences.
+
+Each writer fills an (empty, temporary) folder; :func:`ivos_bench.synth.generate` wraps
+it in :func:`ivos_bench.atomic.atomic_dir`. Files are written plainly here: the whole
+folder only becomes visible once complete.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from PIL import Image
+
+from ivos_bench.annotations import Region, Shape, ShapeKind, ViaFile, ViaProject, render_via
+from ivos_bench.masks import encode_palette_png
+from ivos_bench.synth import robot as rb
+from ivos_bench.synth.presets import Preset
+from ivos_bench.synth.raster import mask_polygon
+from ivos_bench.synth.scenes import (
+    Frame,
+    TaskRender,
+    render_davis,
+    render_task,
+    render_teaching,
+)
+from ivos_bench.synth.world import (
+    SEMANTIC_BASE,
+    SEMANTIC_COUNT,
+    TaskSpec,
+    TeachingSpec,
+    instance_number,
+    plan_davis,
+    plan_tasks,
+    plan_teaching,
+)
+
+T = TypeVar("T")
+#: Robot clock time of frame 0 in robot task sessions, seconds.
+ROBOT_START_TIME_S = 10.0
+
+
+@dataclass
+class Counts:
+    """What a writer wrote."""
+
+    sequences: int = 0
+    frames: int = 0
+    annotated_frames: int = 0
+    regions: int = 0
+
+    def add(self, frames: int, annotated: int, regions: int) -> None:
+        self.sequences += 1
+        self.frames += frames
+        self.annotated_frames += annotated
+        self.regions += regions
+
+
+def _progress(items: list[T], desc: str, show: bool | None) -> Iterable[T]:
+    from tqdm import tqdm
+
+    enabled = sys.stderr.isatty() if show is None else show
+    return tqdm(items, desc=desc, unit="seq", file=sys.stderr, disable=not enabled)
+
+
+def _json(obj: Any) -> str:
+    return json.dumps(obj, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+
+
+def _gray_png(arr: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(arr, dtype=np.uint8), mode="L").save(
+        buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def _put(path: Path, data: bytes | str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(data, str):
+        path.write_text(data, encoding="utf-8")
+    else:
+        path.write_bytes(data)
+
+
+def _csv(path: Path, rows: np.ndarray, comment: str) -> None:
+    lines = [f"# {comment}", "time_s," + ",".join(rb.JOINT_NAMES)]
+    lines += [",".join(f"{v:.6f}" for v in row) for row in rows]
+    _put(path, "\n".join(lines) + "\n")
+
+
+def via_project(frames: list[Frame], names: list[str], annotated: list[bool]) -> ViaProject:
+    """The VIA project of a session: one file per annotated frame, one polygon region per
+    visible annotated object (traced from its exact visible mask)."""
+    files, regions = [], []
+    for frame, name, ann in zip(frames, names, annotated, strict=True):
+        if not ann:
+            continue
+        files.append(ViaFile(name, len(frame.jpeg)))
+        k = 0
+        for obj in frame.objects:
+            poly = mask_polygon(obj.mask)
+            if poly is None:
+                continue
+            regions.append(Region(name, Shape(ShapeKind.POLYGON, poly), k, {},
+                                  obj.category, obj.instance, obj.role))
+            k += 1
+    return ViaProject(version=2, variant="project", files=files, regions=regions)
+
+
+def _write_session(root: Path, rel: str, meta: dict[str, Any], frames: list[Frame],
+                   annotated: list[bool], via_version: int, via_format: str,
+                   counts: Counts) -> None:
+    folder = root / rel
+    names = [f"{i:06d}.jpg" for i in range(len(frames))]
+    for frame, name in zip(frames, names, strict=True):
+        _put(folder / "frames" / name, frame.jpeg)
+    project = via_project(frames, names, annotated)
+    ann_name = "annotations.json" if via_format == "json" else "annotations.csv"
+    if ann_name != "annotations.json":
+        meta["annotation"] = ann_name
+    _put(folder / ann_name, render_via(project, via_version, via_format))
+    _put(folder / "session.json", _json(meta))
+    counts.add(len(frames), sum(annotated), len(project.regions))
+
+
+def _dataset_json(preset: Preset, seed: int, layout: str) -> str:
+    return _json({"layout": "ivos-raw", "layout_version": 1, "name": f"ivos-synth-{preset.name}",
+                  "description": f"synthetic IVOS world ({preset.name} preset, seed {seed})",
+                  "fps": preset.fps,
+                  "generator": {"tool": "ivos-bench synth", "preset": preset.name, "seed": seed,
+                                "layout": layout}})
+
+
+def _teach(spec: TeachingSpec, preset: Preset, seed: int) -> list[Frame]:
+    h, w = preset.size
+    return render_teaching(seed, spec.category, spec.instance, spec.transformation,
+                           spec.illumination, preset.teach_frames, h, w, list(spec.distractors),
+                           preset.jpeg_quality)
+
+
+def _task(spec: TaskSpec, preset: Preset, seed: int) -> TaskRender:
+    h, w = preset.size
+    start = ROBOT_START_TIME_S if spec.actor == "robot" else 0.0
+    return render_task(seed, spec.task, spec.actor, spec.session, list(spec.objects),
+                       spec.manipulated, preset.task_frames, h, w, preset.task_fps, start,
+                       preset.jpeg_quality)
+
+
+def _task_annotated(preset: Preset) -> list[bool]:
+    return [i % preset.task_annotate_every == 0 for i in range(preset.task_frames)]
+
+
+def write_raw(root: Path, preset: Preset, seed: int, via_version: int = 2,
+              via_format: str = "json", progress: bool | None = None) -> Counts:
+    """The IVOS raw (curator) layout."""
+    counts = Counts()
+    h, w = preset.size
+    _put(root / "dataset.json", _dataset_json(preset, seed, "raw"))
+    for spec in _progress(plan_teaching(preset, seed), "teaching", progress):
+        frames = _teach(spec, preset, seed)
+        meta = {"kind": "teaching", "category": spec.category, "instance": spec.instance,
+                "transformation": spec.transformation, "illumination": spec.illumination,
+                "fps": preset.fps, "width": w, "height": h, "num_frames": len(frames)}
+        _write_session(root, spec.path, meta, frames, [spec.annotated] * len(frames),
+                       via_version, via_format, counts)
+    for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
+        out = _task(tspec, preset, seed)
+        meta = {"kind": "task", "task": tspec.task, "actor": tspec.actor,
+                "session": tspec.session, "objects": [i for _, i in tspec.objects],
+                "manipulated": tspec.manipulated, "fps": preset.task_fps, "width": w,
+                "height": h, "num_frames": len(out.frames)}
+        if tspec.actor == "robot":
+            meta["start_time_s"] = ROBOT_START_TIME_S
+            meta["robot"] = {"model": rb.MODEL, "joint_names": list(rb.JOINT_NAMES),
+                             "joint_limits_rad": rb.JOINT_LIMITS.tolist()}
+        _write_session(root, tspec.path, meta, out.frames, _task_annotated(preset),
+                       via_version, via_format, counts)
+        if out.waypoints is not None and out.trajectory is not None:
+            folder = root / tspec.path
+            _csv(folder / "waypoints.csv", out.waypoints,
+                 f"{rb.MODEL} kinesthetic-teaching way-points, joint angles in radians")
+            _csv(folder / "trajectory.csv", out.trajectory,
+                 f"{rb.MODEL} executed joint trajectory at 100 Hz, radians")
+    return counts
+
+
+#: Teaching transformation -> release folder.
+RELEASE_FOLDERS = {"translation": "Translation", "scale": "Scale", "planar_rotation": "Rotation"}
+
+
+def semantic_id(instance: str, category: str) -> int:
+    """The release's semantic task id of ``instance`` (bottle 3-6, bowl 7-11, mug 12-18)."""
+    k = instance_number(instance) - 1
+    if category not in SEMANTIC_BASE or not 0 <= k < SEMANTIC_COUNT[category]:
+        raise ValueError(f"{instance} has no IVOS semantic task id")
+    return SEMANTIC_BASE[category] + k
+
+
+def write_release(root: Path, preset: Preset, seed: int,
+                  progress: bool | None = None) -> Counts:
+    """The IVOS release layout: Translation/Scale/Rotation from the first illumination's
+    translation/scale/planar_rotation sessions (0/255 masks of the taught object), and
+    Tasks/<Human|Robot>/... with semantic instance-id masks."""
+    counts = Counts()
+    ill = preset.illuminations[0]
+    specs = [s for s in plan_teaching(preset, seed)
+             if s.illumination == ill and s.transformation in RELEASE_FOLDERS]
+    for spec in _progress(specs, "teaching", progress):
+        frames = _teach(spec, preset, seed)
+        base = root / RELEASE_FOLDERS[spec.transformation]
+        for i, frame in enumerate(frames):
+            _put(base / "Images" / spec.instance / f"{i:06d}.jpg", frame.jpeg)
+            if spec.annotated:
+                m = np.zeros(frame.image.shape[:2], np.uint8)
+                for obj in frame.objects:
+                    if obj.role == "object":
+                        m[obj.mask] = 255
+                _put(base / "Masks" / spec.instance / f"{i:06d}.png", _gray_png(m))
+        counts.add(len(frames), len(frames) if spec.annotated else 0, 0)
+    annotated = _task_annotated(preset)
+    for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
+        out = _task(tspec, preset, seed)
+        group = tspec.actor.capitalize()
+        name = f"{tspec.task}_{tspec.session}"
+        base = root / "Tasks" / group
+        for i, frame in enumerate(out.frames):
+            _put(base / "Images" / name / f"{i:06d}.jpg", frame.jpeg)
+            if annotated[i]:
+                m = np.zeros(frame.image.shape[:2], np.uint8)
+                for obj in frame.objects:
+                    if obj.role in ("object", "distractor"):
+                        m[obj.mask] = semantic_id(obj.instance, obj.category)
+                _put(base / "Masks_Semantic" / name / f"{i:06d}.png", _gray_png(m))
+        counts.add(len(out.frames), sum(annotated), 0)
+    return counts
+
+
+def write_davis(root: Path, preset: Preset, seed: int, progress: bool | None = None) -> Counts:
+    """The DAVIS layout: generic videos with their primary objects' label maps, and
+    ImageSets/2016 (one-object videos) and 2017 (all) train/val lists."""
+    counts = Counts()
+    h, w = preset.davis_size
+    specs = plan_davis(preset, seed)
+    for spec in _progress(specs, "davis", progress):
+        frames = render_davis(seed, spec.name, preset.davis_frames, h, w, spec.num_objects,
+                              preset.jpeg_quality)
+        for i, frame in enumerate(frames):
+            _put(root / "JPEGImages" / "480p" / spec.name / f"{i:05d}.jpg", frame.jpeg)
+            lab = np.zeros((h, w), np.uint8)
+            for obj in frame.objects:
+                lab[obj.mask] = obj.object_id
+            _put(root / "Annotations" / "480p" / spec.name / f"{i:05d}.png",
+                 encode_palette_png(lab))
+        counts.add(len(frames), len(frames), 0)
+    for year, keep in (("2016", lambda s: s.num_objects == 1), ("2017", lambda s: True)):
+        for split in ("train", "val"):
+            names = [s.name for s in specs if s.split == split and keep(s)]
+            _put(root / "ImageSets" / year / f"{split}.txt", "".join(n + "\n" for n in names))
+    return counts
+
+
+WRITERS: dict[str, Callable[..., Counts]] = {"raw": write_raw, "release": write_release,
+                                            "davis": write_davis}
