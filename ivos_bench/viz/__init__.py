@@ -28,7 +28,7 @@ from ivos_bench.viz.recording import (
 )
 from ivos_bench.viz.runs import Run, load_run
 from ivos_bench.viz.sequence import log_sequence
-from ivos_bench.viz.series import log_executed, log_joint_profiles, log_scores, log_waypoints
+from ivos_bench.viz.series import log_joint_profiles, log_recorded, log_scores, log_waypoints
 
 __all__ = [
     "Paths",
@@ -41,11 +41,11 @@ __all__ = [
     "default_rrd_name",
     "load_run",
     "log_annotation_context",
-    "log_executed",
     "log_images",
     "log_joint_profiles",
     "log_polygons",
     "log_probabilities",
+    "log_recorded",
     "log_recording",
     "log_scalars",
     "log_scores",

@@ -62,7 +62,7 @@ class Paths:
 
     def robot(self, quantity: str, joint: str | None = None) -> str:
         """``<seq>/robot/<quantity>[/<joint>]``; quantities ``position velocity acceleration
-        waypoints executed``."""
+        waypoints recorded``."""
         return _join(self.root, "robot", quantity, joint)
 
 
@@ -130,7 +130,7 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
         rows.append(rrb.Horizontal(
             rrb.TimeSeriesView(name="joint position [rad]", origin=p.robot("position"),
                                contents=[f"{p.robot('position')}/**", f"{p.robot('waypoints')}/**",
-                                         f"{p.robot('executed')}/**"]),
+                                         f"{p.robot('recorded')}/**"]),
             rrb.TimeSeriesView(name="joint velocity [rad/s]", origin=p.robot("velocity")),
             rrb.TimeSeriesView(name="joint acceleration [rad/s²]",
                                origin=p.robot("acceleration"))))

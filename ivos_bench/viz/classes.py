@@ -1,8 +1,9 @@
 """Stable class ids and colours for everything drawn as a segmentation in rerun.
 
 Pure Python, no rerun import. A class id is a rerun ``ClassId`` (u16) and depends only on
-names, never on the sequence or on the order things are logged, so the same instance has
-the same id and colour in every sequence, run and recording (docs/viewer.md):
+names (for unnamed objects, on the label value), never on the sequence or on the order
+things are logged, so the same instance has the same id and colour in every sequence, run
+and recording (docs/viewer.md):
 
 =============  ===========================================================
 id             meaning
@@ -12,6 +13,7 @@ id             meaning
 2, 3           pseudo-label negative, positive
 4              foreground of a prediction that names no object (0/255 masks)
 10, 11, 12     roles ``object``, ``human``, ``distractor``
+20 + n         unnamed object with label value n (1..79; DAVIS objects), DAVIS palette colour
 100 + k        category k of :data:`CATEGORIES` (1-based: apple 101 ... yogurt 112)
 200..999       any other category: ``200 + crc32(name) % 800``
 1000+100k+n    instance of known category k with trailing number n < 100 (bottle2 -> 1302)
@@ -26,6 +28,7 @@ of a category share its hue and differ in lightness), hashed hues for other name
 from __future__ import annotations
 
 import colorsys
+import functools
 import re
 import zlib
 from dataclasses import dataclass
@@ -52,6 +55,7 @@ _FIXED: dict[int, tuple[str, tuple[int, int, int]]] = {
     ROLE_IDS["distractor"]: ("distractor", (90, 120, 255)),
 }
 
+_ANON_BASE, _ANON_MAX = 20, 79
 _UNKNOWN_CATEGORY_BASE, _UNKNOWN_CATEGORY_SPAN = 200, 800
 _INSTANCE_BASE = 1000
 _UNKNOWN_INSTANCE_BASE = 2300
@@ -97,16 +101,36 @@ def instance_class_id(instance: str) -> int:
     return _UNKNOWN_INSTANCE_BASE + _crc(instance) % _UNKNOWN_INSTANCE_SPAN
 
 
-def object_class_id(instance: str | None, category: str | None, role: str | None) -> int:
-    """The class of an annotated object: its instance, else its category, else its role,
+def object_class_id(instance: str | None, category: str | None, role: str | None,
+                    object_id: int | None = None) -> int:
+    """The class of an annotated object: its instance, else its category; an unnamed
+    ``human`` or ``distractor`` gets its role's id; any other unnamed object its label
+    value's id ``20 + object_id`` (so DAVIS objects 1, 2 differ), else the role ``object``,
     else :data:`FOREGROUND`."""
     if instance:
         return instance_class_id(instance)
     if category:
         return category_class_id(category)
+    if role in ("human", "distractor"):
+        return ROLE_IDS[role]
+    if object_id is not None and 1 <= object_id <= _ANON_MAX:
+        return _ANON_BASE + object_id
     if role in ROLE_IDS:
         return ROLE_IDS[role]
     return FOREGROUND
+
+
+@functools.lru_cache(maxsize=1)
+def _palette() -> tuple[int, ...]:
+    from ivos_bench.masks import davis_palette
+
+    return tuple(davis_palette())
+
+
+def davis_color(n: int) -> tuple[int, int, int]:
+    """Colour ``n`` (0..255) of the DAVIS/PASCAL VOC palette, as DAVIS tools draw object n."""
+    pal = _palette()
+    return pal[3 * n], pal[3 * n + 1], pal[3 * n + 2]
 
 
 def category_color(category: str) -> tuple[int, int, int]:
@@ -128,8 +152,11 @@ def instance_color(instance: str) -> tuple[int, int, int]:
 
 
 def fixed_classes() -> list[ClassInfo]:
-    """The name-independent entries (background, void, pseudo-labels, foreground, roles)."""
-    return [ClassInfo(i, label, color) for i, (label, color) in sorted(_FIXED.items())]
+    """The name-independent entries (background, void, pseudo-labels, foreground, roles,
+    unnamed objects)."""
+    fixed = [ClassInfo(i, label, color) for i, (label, color) in sorted(_FIXED.items())]
+    return fixed + [ClassInfo(_ANON_BASE + n, f"object {n}", davis_color(n))
+                    for n in range(1, _ANON_MAX + 1)]
 
 
 def class_table(instances: list[str] | tuple[str, ...] = (),

@@ -105,8 +105,10 @@ def region_polygons(regions: pd.DataFrame) -> dict[int, list[Polygon]]:
         name = instance or category or role or "region"
         label = f"{name} ({role})" if role and role != name else name
         kind = str(_get(row, "shape", "kind", "shape_kind") or "polygon").lower()
+        oid = _get(row, "object_id")
         out.setdefault(int(frame), []).append(
-            Polygon(pts, label, C.object_class_id(instance, category, role),
+            Polygon(pts, label, C.object_class_id(instance, category, role,
+                                                  None if oid is None else int(oid)),
                     closed=kind not in _OPEN))
     return out
 

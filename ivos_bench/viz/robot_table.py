@@ -1,8 +1,8 @@
 """The index's trajectories table -> robot joint time series (:mod:`ivos_bench.viz.series`).
 
 The table (docs/index-schema.md) has one row per sample: ``kind`` says what it is
-(``waypoint``: a kinesthetic-teaching way-point; ``spline``: the clamped spline sampled at
-a frame's timestamp; ``executed``: the controller's trajectory), ``time_s`` on the
+(``waypoint``: a kinesthetic-teaching way-point; ``sample``: the clamped spline sampled at
+a frame's timestamp; ``recorded``: the robot's own trajectory.csv), ``time_s`` on the
 robot's clock, ``frame_index`` for frame samples, and per joint j = 1..7 ``q<j>``,
 ``dq<j>``, ``ddq<j>`` (rad, rad/s, rad/s²; null where not defined). Joints are named
 ``a1`` .. ``a7`` as in ``waypoints.csv``.
@@ -19,11 +19,11 @@ import rerun as rr
 from ivos_bench.errors import IvosError
 from ivos_bench.viz.blueprint import Paths
 from ivos_bench.viz.log import SequenceTimeline
-from ivos_bench.viz.series import log_executed, log_joint_profiles, log_waypoints
+from ivos_bench.viz.series import log_joint_profiles, log_recorded, log_waypoints
 
-_KINDS = {"waypoint": "waypoint", "waypoints": "waypoint", "spline": "spline",
-          "sample": "spline", "samples": "spline", "frame": "spline", "frames": "spline",
-          "executed": "executed", "trajectory": "executed", "controller": "executed"}
+_KINDS = {"waypoint": "waypoint", "waypoints": "waypoint", "sample": "sample",
+          "samples": "sample", "spline": "sample", "recorded": "recorded",
+          "trajectory": "recorded", "executed": "recorded"}
 _Q = re.compile(r"^q(\d+)$")
 
 
@@ -50,7 +50,7 @@ def log_trajectory_table(rec: rr.RecordingStream, p: Paths, timeline: SequenceTi
     names = [f"a{j}" for j in joints]
     kinds = table["kind"].map(lambda k: _KINDS.get(str(k).lower(), str(k).lower()))
     logged = False
-    for kind in ("spline", "waypoint", "executed"):
+    for kind in ("sample", "waypoint", "recorded"):
         part = table[kinds == kind]
         if not len(part):
             continue
@@ -60,7 +60,7 @@ def log_trajectory_table(rec: rr.RecordingStream, p: Paths, timeline: SequenceTi
         pos = _matrix(part, "q", joints)
         if pos is None:
             continue
-        if kind == "spline":
+        if kind == "sample":
             frames = (part["frame_index"].to_numpy(np.int64)
                       if "frame_index" in part.columns and part["frame_index"].notna().all()
                       else None)
@@ -69,6 +69,6 @@ def log_trajectory_table(rec: rr.RecordingStream, p: Paths, timeline: SequenceTi
         elif kind == "waypoint":
             log_waypoints(rec, p, names, times, pos, timeline)
         else:
-            log_executed(rec, p, names, times, pos)
+            log_recorded(rec, p, names, times, pos)
         logged = True
     return logged

@@ -100,7 +100,7 @@ class ObjectClasses:
             cat = row.get("category")
             inst = inst if isinstance(inst, str) and inst else None
             cat = cat if isinstance(cat, str) and cat else None
-            self.class_of[oid] = C.object_class_id(inst, cat, row.get("role"))
+            self.class_of[oid] = C.object_class_id(inst, cat, row.get("role"), oid)
             self.label_of[oid] = object_label(oid, inst)
             if inst:
                 self.instances.append(inst)

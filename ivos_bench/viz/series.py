@@ -5,8 +5,8 @@ Scores (the per-frame scores table of docs/runs.md) go to ``<seq>/scores/J|F/<ru
 and ``<seq>/scores/IoU/<run>`` (the frame's mean J over the scored objects; equal to J for
 one object). Robot joints go to ``<seq>/robot/position|velocity|acceleration/<joint>``
 (frame and time timelines), the way-points to ``<seq>/robot/waypoints/<joint>`` as markers
-(time, and the nearest frame), the executed controller trajectory to
-``<seq>/robot/executed/<joint>`` (time timeline only: it is sampled between frames).
+(time, and the nearest frame), the recorded (controller) trajectory to
+``<seq>/robot/recorded/<joint>`` (time timeline only: it is sampled between frames).
 """
 
 from __future__ import annotations
@@ -99,12 +99,12 @@ def log_waypoints(rec: rr.RecordingStream, p: Paths, joint_names: Sequence[str],
         log_scalars(rec, entity, frames, t, arr[:, k])
 
 
-def log_executed(rec: rr.RecordingStream, p: Paths, joint_names: Sequence[str],
+def log_recorded(rec: rr.RecordingStream, p: Paths, joint_names: Sequence[str],
                  times_s: np.ndarray, positions: np.ndarray) -> None:
-    """Log the robot's executed (T, J) joint trajectory on the ``time`` timeline."""
+    """Log the robot's recorded (T, J) joint trajectory on the ``time`` timeline."""
     t = np.asarray(times_s, dtype=np.float64)
-    arr = _check_joint_array("executed trajectory", positions, t.size, len(joint_names))
+    arr = _check_joint_array("recorded trajectory", positions, t.size, len(joint_names))
     for k, joint in enumerate(joint_names):
-        entity = p.robot("executed", joint)
-        log_series_style(rec, entity, f"{joint} executed")
+        entity = p.robot("recorded", joint)
+        log_series_style(rec, entity, f"{joint} recorded")
         log_scalars(rec, entity, None, t, arr[:, k])

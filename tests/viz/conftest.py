@@ -201,28 +201,28 @@ def world(tmp_path: Path) -> World:
     ])
     regions = pd.DataFrame([
         dict(sequence_id=TEACH, frame_index=0, name="000000", region_index=0, object_id=1,
-             shape="polygon", points_x=[2.0, 12.0, 12.0], points_y=[2.0, 2.0, 9.0],
+             shape_kind="polygon", points_x=[2.0, 12.0, 12.0], points_y=[2.0, 2.0, 9.0],
              params=None, category="bottle", instance="bottle2", role="object"),
         dict(sequence_id=TEACH, frame_index=1, name="000001", region_index=0, object_id=1,
-             shape="rect", points_x=[], points_y=[],
+             shape_kind="rect", points_x=[], points_y=[],
              params=json.dumps({"x": 1, "y": 2, "width": 4, "height": 3}),
              category="bottle", instance="bottle2", role="object"),
         dict(sequence_id=TEACH, frame_index=1, name="000001", region_index=1, object_id=None,
-             shape="point", points_x=[5.0], points_y=[5.0], params=None, category=None,
+             shape_kind="point", points_x=[5.0], points_y=[5.0], params=None, category=None,
              instance=None, role="human"),
     ])
     traj = []
     for k, (kind, times) in enumerate((("waypoint", [2.0, 2.45, 2.8]),
-                                       ("spline", [2.0 + i / 5.0 for i in range(5)]),
-                                       ("executed", list(np.linspace(2.0, 2.9, 10))))):
+                                       ("sample", [2.0 + i / 5.0 for i in range(5)]),
+                                       ("recorded", list(np.linspace(2.0, 2.9, 10))))):
         for r, t in enumerate(times):
             row: dict[str, Any] = dict(sequence_id=TASK, kind=kind, row=r,
-                                       frame_index=r if kind == "spline" else None,
+                                       frame_index=r if kind == "sample" else None,
                                        time_s=float(t), source_line=r + 2)
             for j in range(1, 8):
                 row[f"q{j}"] = 0.1 * j + t + k
-                row[f"dq{j}"] = 1.0 * j if kind == "spline" else None
-                row[f"ddq{j}"] = -1.0 * j if kind == "spline" else None
+                row[f"dq{j}"] = 1.0 * j if kind == "sample" else None
+                row[f"ddq{j}"] = -1.0 * j if kind == "sample" else None
             traj.append(row)
     tables = dict(sequences=sequences, frames=pd.DataFrame(frames_rows), objects=objects,
                   regions=regions, trajectories=pd.DataFrame(traj))

@@ -24,6 +24,16 @@ def test_known_categories_and_instances_have_fixed_ids() -> None:
     assert C.object_class_id(None, None, None) == C.FOREGROUND
 
 
+def test_unnamed_objects_keep_their_label_value_and_davis_colour() -> None:
+    assert C.object_class_id(None, None, "object", 1) == 21
+    assert C.object_class_id(None, None, None, 2) == 22
+    assert C.object_class_id(None, None, "human", 2) == C.ROLE_IDS["human"]
+    assert C.object_class_id(None, None, "object", 200) == C.ROLE_IDS["object"]
+    table = {c.id: c for c in C.class_table()}
+    assert (table[21].label, table[21].color) == ("object 1", (128, 0, 0))
+    assert table[22].color == (0, 128, 0)
+
+
 def test_every_ivos_instance_is_distinct() -> None:
     ids = {C.instance_class_id(f"{c}{n}") for c in C.CATEGORIES for n in range(1, 10)}
     assert len(ids) == len(C.CATEGORIES) * 9

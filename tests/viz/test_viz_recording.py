@@ -112,7 +112,7 @@ def test_run_predictions_probabilities_pseudo_labels_and_scores(recorded: tuple)
     assert not any(k.startswith(f"{T}/runs/{RUN}/prediction") for k in ents)
 
 
-def test_robot_profiles_waypoints_and_executed_trajectory(recorded: tuple) -> None:
+def test_robot_profiles_waypoints_and_recorded_trajectory(recorded: tuple) -> None:
     _, ents, _, _ = recorded
     pos = ents[f"{K}/robot/position/a3"]
     assert pos.frames_with("Scalars:scalars") == [0, 1, 2, 3, 4]
@@ -128,7 +128,7 @@ def test_robot_profiles_waypoints_and_executed_trajectory(recorded: tuple) -> No
     assert sorted(t for t in wp.time_ns if t is not None) == [2_000_000_000, 2_450_000_000,
                                                               2_800_000_000]
     assert wp.values("SeriesPoints:markers") == [[rr.components.MarkerShape.Diamond.value]]
-    ex = ents[f"{K}/robot/executed/a1"]
+    ex = ents[f"{K}/robot/recorded/a1"]
     assert ex.frames_with("Scalars:scalars") == []  # on the time timeline only
     assert len([t for t in ex.time_ns if t is not None]) == 10
     assert not any("/robot/" in k for k in ents if k.startswith(T))

@@ -1,0 +1,92 @@
+"""The viewer on real indexes built by ``ivos_bench.index.build_index`` from the documented
+layouts (raw with VIA polygons and robot way-points; DAVIS palette masks)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import blob, read_rrd
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "layouts"))
+
+from ivos_layout_builders import make_davis, make_raw
+
+from ivos_bench import open_index
+from ivos_bench.index.build import build_index
+from ivos_bench.viz import classes as C
+from ivos_bench.viz import write_recording
+
+TASK = "tasks/pouring/robot/s01"
+
+
+@pytest.fixture(scope="module")
+def raw_rrd(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    d = tmp_path_factory.mktemp("viz-raw")
+    build_index(make_raw(d / "ds"), d / "idx", progress=False)
+    out = write_recording(d / "idx", d / "raw.rrd", {"setting": "task"})
+    return d / "idx", out
+
+
+def test_raw_task_has_frames_ground_truth_polygons_and_robot(raw_rrd: tuple[Path, Path]) -> None:
+    idx_path, out = raw_rrd
+    idx = open_index(idx_path)
+    ents = read_rrd(out)[0]
+    root = "/" + TASK
+    frames = idx.frames(sequence=TASK)
+    img = ents[f"{root}/image"]
+    assert img.frames_with("EncodedImage:blob") == frames["frame_index"].tolist()
+    first = (idx.root / frames["file"].iloc[0]).read_bytes()
+    assert blob(img.values("EncodedImage:blob")[0]) == first
+    # time = start_time_s + i / fps
+    assert sorted(t for t in img.time_ns if t is not None) == [round((0.05 + i / 10.0) * 1e9) for i in range(len(frames))]
+    gt = ents[f"{root}/ground_truth"]
+    annotated = frames.loc[frames["annotated"], "frame_index"].tolist()
+    assert gt.frames_with("SegmentationImage:buffer") == annotated
+    h, w = int(frames["height"].iloc[0]), int(frames["width"].iloc[0])
+    seg = np.frombuffer(blob(gt.values("SegmentationImage:buffer")[0]), np.uint16).reshape(h, w)
+    labels = idx.mask(TASK, annotated[0])
+    objs = idx.objects(sequence=TASK)
+    for row in objs.itertuples():
+        want = C.object_class_id(row.instance, row.category, row.role)
+        assert np.array_equal(seg == want, labels == row.object_id)
+    poly = ents[f"{root}/polygons"]
+    assert poly.frames_with("LineStrips2D:strips") == annotated
+    assert sorted(poly.values("LineStrips2D:labels")[0]) == \
+        ["bottle1 (object)", "human", "mug1 (distractor)"]
+    wp = ents[f"{root}/robot/waypoints/a1"]
+    traj = idx.trajectories(sequence=TASK)
+    wpt = traj[traj["kind"] == "waypoint"].sort_values("row")
+    assert [v[0] for v in wp.values("Scalars:scalars")] == pytest.approx(wpt["q1"].tolist())
+    pos = ents[f"{root}/robot/position/a7"]
+    assert pos.frames_with("Scalars:scalars") == frames["frame_index"].tolist()
+    samples = traj[traj["kind"] == "sample"].sort_values("frame_index")
+    vel = ents[f"{root}/robot/velocity/a1"].values("Scalars:scalars")
+    assert [v[0] for v in vel] == pytest.approx(samples["dq1"].tolist())
+    acc = ents[f"{root}/robot/acceleration/a4"].values("Scalars:scalars")
+    assert [v[0] for v in acc] == pytest.approx(samples["ddq4"].tolist())
+    assert f"{root}/robot/recorded/a1" in ents
+
+
+def test_davis_void_and_object_ids(tmp_path: Path) -> None:
+    build_index(make_davis(tmp_path / "ds"), tmp_path / "idx", progress=False)
+    out = write_recording(tmp_path / "idx", tmp_path / "d.rrd", {"sequence": "dogs"})
+    idx = open_index(tmp_path / "idx")
+    ents = read_rrd(out)[0]
+    assert not any(k.startswith("/bear") for k in ents)
+    gt = ents["/dogs/ground_truth"]
+    labels = idx.mask("dogs", 0)
+    h, w = labels.shape
+    seg = np.frombuffer(blob(gt.values("SegmentationImage:buffer")[0]), np.uint16).reshape(h, w)
+    assert np.array_equal(seg == C.VOID, labels == 255)
+    assert np.array_equal(seg == C.BACKGROUND, labels == 0)
+    # DAVIS objects have no names: each label value keeps its own class (object 1, 2)
+    objs = idx.objects(sequence="dogs")
+    assert len(objs) == 2
+    for oid in objs["object_id"]:
+        assert np.array_equal(seg == 20 + int(oid), labels == oid)
+    ctx = ents["/dogs"].values("AnnotationContext:context")[0][0]
+    labels_of = {c["class_id"]: c["class_description"]["info"]["label"] for c in ctx}
+    assert labels_of[21] == "object 1" and labels_of[22] == "object 2"
