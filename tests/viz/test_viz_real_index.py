@@ -41,7 +41,8 @@ def test_raw_task_has_frames_ground_truth_polygons_and_robot(raw_rrd: tuple[Path
     first = (idx.root / frames["file"].iloc[0]).read_bytes()
     assert blob(img.values("EncodedImage:blob")[0]) == first
     # time = start_time_s + i / fps
-    assert sorted(t for t in img.time_ns if t is not None) == [round((0.05 + i / 10.0) * 1e9) for i in range(len(frames))]
+    times = sorted(t for t in img.time_ns if t is not None)
+    assert times == [round((0.05 + i / 10.0) * 1e9) for i in range(len(frames))]
     gt = ents[f"{root}/ground_truth"]
     annotated = frames.loc[frames["annotated"], "frame_index"].tolist()
     assert gt.frames_with("SegmentationImage:buffer") == annotated
