@@ -31,11 +31,11 @@ def info(index_path: str, as_json: bool, **kwargs: Any) -> None:
                f"(fingerprint {s['fingerprint'][:16]}), selection: {s['selection']}")
     click.echo(f"  {t['sequences']} sequences, {t['frames']} frames, "
                f"{t['annotated_frames']} annotated")
+    width = max([len(v) for key in GROUPS for v in s.get(key, {})] or [1])
     for key in GROUPS:
         if key not in s:
             continue
         click.echo(f"{key}:")
-        width = max(len(v) for v in s[key])
         for value, c in s[key].items():
             click.echo(f"  {value:<{width}}  {c['sequences']:>5} seq  {c['frames']:>7} frames"
                        f"  {c['annotated_frames']:>7} annotated")

@@ -195,7 +195,8 @@ class _Builder:
             inst = r.instance or None
             key = (inst, role)
             if key not in keys or keys[key] is None:
-                keys[key] = r.category or (category_of(inst) if inst else None)
+                keys[key] = r.category or (category_of(inst) if inst else
+                                           "human" if role == "human" else None)
             pending.append((fi, r, key))
         if missing:
             raise IvosError(f"annotates {len(missing)} frame(s) missing on disk in frames/, "

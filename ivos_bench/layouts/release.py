@@ -3,7 +3,8 @@
 ``<Transformation>/Images/<instance>/<frame>`` with ``.../Masks/<instance>/<stem>.png``
 (0/255, 255 = the instance): sequence ``<Transformation>/<instance>``, setting teaching.
 ``Tasks/<group>/Images/<task>/*`` with ``Tasks/<group>/Masks_Semantic/<task>/<stem>.png``
-(instance ids): sequence ``Tasks/<group>/<task>``, setting task. The release states no frame
+(instance ids): sequence ``Tasks/<group>/<task>``, setting task, task = the folder name,
+actor = the group when it is ``Human``/``Robot`` (any case). The release states no frame
 rate: :data:`DEFAULT_FPS` is used.
 """
 
@@ -27,6 +28,8 @@ DEFAULT_FPS = 30.0
 TRANSFORMATIONS = {"Translation": "translation", "Scale": "scale", "Rotation": "rotation"}
 #: Semantic id ranges of the task masks: category -> (first id, last id), inclusive.
 SEMANTIC_RANGES = {"bottle": (3, 6), "bowl": (7, 11), "mug": (12, 18)}
+#: Task group folder names that name the actor (``Tasks/Human/...``, ``Tasks/Robot/...``).
+ACTORS = ("human", "robot")
 
 
 def semantic_id_map(instances: list[str]) -> dict[int, tuple[str, str | None]]:
@@ -73,6 +76,7 @@ def load_release(root: str | Path) -> LoadedDataset:
                 sequence_id=f"Tasks/{group.name}/{img_dir.name}", setting="task",
                 folder=img_dir, frames=frames, frame_bytes=sizes, fps=DEFAULT_FPS,
                 task=img_dir.name, group=group.name,
+                actor=group.name.lower() if group.name.lower() in ACTORS else None,
                 mask_files=match_masks(frames, mask_dir), mask_kind="semantic"))
         for m in subdirs(group / "Masks_Semantic"):
             if not (group / "Images" / m.name).is_dir():
