@@ -39,6 +39,12 @@ class MotionConfig:
     min_motion: float = field(
         default=1.0, metadata={"help": "px; magnitudes are normalised by max(peak, this)"})
 
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.threshold <= 1.0:
+            raise ValueError(f"threshold must be in [0, 1], got {self.threshold}")
+        if self.min_motion <= 0:
+            raise ValueError(f"min_motion must be > 0, got {self.min_motion}")
+
 
 class Motion(Segmenter):
     """Moving pixels: DIS optical-flow magnitude between consecutive frames, divided by
@@ -48,13 +54,6 @@ class Motion(Segmenter):
     name = "motion"
     description = "Optical-flow magnitude (OpenCV DIS) between consecutive frames, thresholded."
     Config = MotionConfig
-
-    def __init__(self, config: Any = None) -> None:
-        super().__init__(config)
-        if not 0.0 <= self.config.threshold <= 1.0:
-            raise ValueError(f"threshold must be in [0, 1], got {self.config.threshold}")
-        if self.config.min_motion <= 0:
-            raise ValueError(f"min_motion must be > 0, got {self.config.min_motion}")
 
     def _mask(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         import cv2
