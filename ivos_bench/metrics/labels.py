@@ -43,7 +43,10 @@ def prediction_labels(pred: NDArray[np.generic], object_ids: Sequence[int],
                             f"{len(object_ids)} objects are scored", file=source, frame=frame)
         return np.where(arr, np.uint8(object_ids[0]), np.uint8(0))
     allowed = set(int(i) for i in (object_ids if allowed_ids is None else allowed_ids))
-    present = [int(x) for x in np.unique(arr) if x != 0]
+    top = int(arr.max()) if arr.size else 0
+    if top == 0 or all(i in allowed for i in range(1, top + 1)):
+        return arr  # fast path: every value up to the maximum is a known id
+    present = _present_values(arr)
     if present == [VOID_LABEL] and len(object_ids) == 1 and VOID_LABEL not in allowed:
         return np.where(arr == VOID_LABEL, object_ids[0], 0).astype(arr.dtype)
     unknown = [i for i in present if i not in allowed]
@@ -52,6 +55,16 @@ def prediction_labels(pred: NDArray[np.generic], object_ids: Sequence[int],
                         f"have (ids: {sorted(allowed)}; 0/255 binary masks stand for one object "
                         "only)", file=source, frame=frame)
     return arr
+
+
+def _present_values(arr: NDArray[np.generic]) -> list[int]:
+    """The non-zero values of a label map, ascending."""
+    if arr.dtype == np.uint8:
+        import cv2
+
+        hist = cv2.calcHist([np.ascontiguousarray(arr)], [0], None, [256], [0, 256]).ravel()
+        return [int(v) for v in np.flatnonzero(hist) if v != 0]
+    return [int(v) for v in np.unique(arr) if v != 0]
 
 
 def score_label_maps(gt: NDArray[np.generic], pred: NDArray[np.generic], object_ids: Sequence[int],

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from metrics_reference import ref_jaccard, ref_prf
 
 from ivos_bench.errors import IvosError
@@ -70,3 +73,20 @@ def test_bad_shapes_and_dtypes_are_errors() -> None:
     with pytest.raises(IvosError, match=r"a\.png.*5x4"):
         score_label_maps(np.zeros((4, 6), np.uint8), np.zeros((4, 5), np.uint8), [1],
                          source="a.png")
+
+
+@settings(max_examples=150, deadline=None)
+@given(arrays(np.uint8, st.tuples(st.integers(1, 8), st.integers(1, 8)),
+              elements=st.sampled_from([0, 1, 2, 3, 5, 255])),
+       st.sets(st.sampled_from([1, 2, 3, 4, 5]), min_size=1))
+def test_prediction_check_accepts_exactly_the_known_ids(pred: np.ndarray, allowed: set[int]
+                                                        ) -> None:
+    scored = sorted(allowed)[:1]
+    present = set(np.unique(pred).tolist()) - {0}
+    if present == {255}:
+        assert np.array_equal(prediction_labels(pred, scored, allowed) == scored[0], pred == 255)
+    elif present <= allowed:
+        assert prediction_labels(pred, scored, allowed) is pred
+    else:
+        with pytest.raises(IvosError, match=str(sorted(present - allowed)[0])):
+            prediction_labels(pred, scored, allowed, source="p.png")
