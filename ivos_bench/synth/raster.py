@@ -1,8 +1,9 @@
 """Exact polygon rasterization and mask tracing under the pixel-centre convention.
 
 Pixel (row r, column c) covers [c, c+1) x [r, r+1) and belongs to a polygon when its
-centre (c + 0.5, r + 0.5) is inside it (even-odd rule). :func:`fill_polygons` is the
-renderer's fill, so a rendered object's pixels are exactly its polygon's rasterization.
+centre (c + 0.5, r + 0.5) is inside it (even-odd rule and tie rule of
+``ivos_bench.annotations.raster.polygon_mask``). :func:`fill_polygons` is the renderer's
+fill, so a rendered object's pixels are exactly its polygon's rasterization.
 :func:`trace_mask` goes the other way: it returns integer-vertex polygons that run along
 pixel edges, whose rasterization is exactly the mask (holes are joined to their outer
 boundary by zero-width bridges, so one VIA polygon can carry them).
@@ -15,40 +16,18 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from ivos_bench.annotations.raster import polygon_mask
+
 
 def fill_polygons(polygons: Sequence[np.ndarray], height: int, width: int) -> np.ndarray:
-    """Union (even-odd within each polygon) of polygons given as float (N, 2) x/y arrays,
-    rasterized at pixel centres into a bool (height, width) mask."""
+    """Union of polygons (float (N, 2) x/y arrays, each even-odd) rasterized at pixel
+    centres into a bool (height, width) mask: the project's own rule
+    (:func:`ivos_bench.annotations.raster.polygon_mask`), so that what is drawn is what
+    a loader rasterizes from the same polygon."""
     out = np.zeros((height, width), dtype=bool)
     for pts in polygons:
-        _fill_one(np.asarray(pts, dtype=np.float64), out)
+        out |= polygon_mask(np.asarray(pts, dtype=np.float64), height, width)
     return out
-
-
-def _fill_one(pts: np.ndarray, out: np.ndarray) -> None:
-    height, width = out.shape
-    if len(pts) < 3 or not np.all(np.isfinite(pts)):
-        return
-    ymin, ymax = pts[:, 1].min(), pts[:, 1].max()
-    r0 = max(int(np.floor(ymin - 0.5)), 0)
-    r1 = min(int(np.ceil(ymax - 0.5)) + 1, height)
-    if r1 <= r0 or pts[:, 0].max() <= 0 or pts[:, 0].min() >= width:
-        return
-    x0, y0 = pts[:, 0], pts[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    yc = np.arange(r0, r1, dtype=np.float64)[:, None] + 0.5  # (R, 1)
-    crosses = (y0[None, :] <= yc) != (y1[None, :] <= yc)  # half-open rule per edge
-    rows, edges = np.nonzero(crosses)
-    if rows.size == 0:
-        return
-    ey0, ey1, ex0, ex1 = y0[edges], y1[edges], x0[edges], x1[edges]
-    xi = ex0 + (yc[rows, 0] - ey0) * (ex1 - ex0) / (ey1 - ey0)
-    # pixel c counts the crossing when its centre lies right of it: c + 0.5 > xi
-    start = np.clip(np.floor(xi - 0.5).astype(np.int64) + 1, 0, width)
-    toggles = np.zeros((r1 - r0, width + 1), dtype=np.int32)
-    np.add.at(toggles, (rows, start), 1)
-    inside = (np.cumsum(toggles[:, :width], axis=1) & 1).astype(bool)
-    out[r0:r1] |= inside
 
 
 def _snap(contour: np.ndarray) -> np.ndarray:

@@ -170,6 +170,12 @@ def sample_clamped(spline: CubicSpline, times: np.ndarray, t: np.ndarray) -> np.
     return np.asarray(spline(np.clip(t, times[0], times[-1])))
 
 
+def robot_camera(height: int, width: int) -> rb.Camera:
+    """The side-view camera of robot task scenes: the robot's base near the bottom-right
+    corner, 0.9 frame widths per metre."""
+    return rb.Camera(scale=0.9 * width, base_u=0.95 * width, base_v=0.95 * height)
+
+
 def render_task(seed: int, task: str, actor: str, session: str,
                 objects: list[tuple[str, str]], manipulated: str, num_frames: int,
                 height: int, width: int, fps: float, start_time_s: float,
@@ -201,7 +207,7 @@ def render_task(seed: int, task: str, actor: str, session: str,
     static = [object_entity(p[2], p[3], Pose(p[4], p[5], p[6]), "distractor") for p in others]
     out = TaskRender([])
     if actor == "robot":
-        cam = rb.Camera(scale=0.9 * width, base_u=0.95 * width, base_v=0.95 * height)
+        cam = robot_camera(height, width)
         q = np.array([0.0, 0.5, 0.0, -1.4, 0.0, 0.9, 0.3])
         wps = []
         grip = oh * msil.aspect / 2

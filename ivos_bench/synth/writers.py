@@ -137,14 +137,16 @@ def _dataset_json(preset: Preset, seed: int, layout: str) -> str:
                                 "layout": layout}})
 
 
-def _teach(spec: TeachingSpec, preset: Preset, seed: int) -> list[Frame]:
+def render_teaching_spec(spec: TeachingSpec, preset: Preset, seed: int) -> list[Frame]:
+    """Render one planned teaching session (what every layout writes for it)."""
     h, w = preset.size
     return render_teaching(seed, spec.category, spec.instance, spec.transformation,
                            spec.illumination, preset.teach_frames, h, w, list(spec.distractors),
                            preset.jpeg_quality)
 
 
-def _task(spec: TaskSpec, preset: Preset, seed: int) -> TaskRender:
+def render_task_spec(spec: TaskSpec, preset: Preset, seed: int) -> TaskRender:
+    """Render one planned task session (what every layout writes for it)."""
     h, w = preset.size
     start = ROBOT_START_TIME_S if spec.actor == "robot" else 0.0
     return render_task(seed, spec.task, spec.actor, spec.session, list(spec.objects),
@@ -152,7 +154,7 @@ def _task(spec: TaskSpec, preset: Preset, seed: int) -> TaskRender:
                        preset.jpeg_quality)
 
 
-def _task_annotated(preset: Preset) -> list[bool]:
+def task_annotated(preset: Preset) -> list[bool]:
     return [i % preset.task_annotate_every == 0 for i in range(preset.task_frames)]
 
 
@@ -163,14 +165,14 @@ def write_raw(root: Path, preset: Preset, seed: int, via_version: int = 2,
     h, w = preset.size
     _put(root / "dataset.json", _dataset_json(preset, seed, "raw"))
     for spec in _progress(plan_teaching(preset, seed), "teaching", progress):
-        frames = _teach(spec, preset, seed)
+        frames = render_teaching_spec(spec, preset, seed)
         meta = {"kind": "teaching", "category": spec.category, "instance": spec.instance,
                 "transformation": spec.transformation, "illumination": spec.illumination,
                 "fps": preset.fps, "width": w, "height": h, "num_frames": len(frames)}
         _write_session(root, spec.path, meta, frames, [spec.annotated] * len(frames),
                        via_version, via_format, counts)
     for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
-        out = _task(tspec, preset, seed)
+        out = render_task_spec(tspec, preset, seed)
         meta = {"kind": "task", "task": tspec.task, "actor": tspec.actor,
                 "session": tspec.session, "objects": [i for _, i in tspec.objects],
                 "manipulated": tspec.manipulated, "fps": preset.task_fps, "width": w,
@@ -179,7 +181,7 @@ def write_raw(root: Path, preset: Preset, seed: int, via_version: int = 2,
             meta["start_time_s"] = ROBOT_START_TIME_S
             meta["robot"] = {"model": rb.MODEL, "joint_names": list(rb.JOINT_NAMES),
                              "joint_limits_rad": rb.JOINT_LIMITS.tolist()}
-        _write_session(root, tspec.path, meta, out.frames, _task_annotated(preset),
+        _write_session(root, tspec.path, meta, out.frames, task_annotated(preset),
                        via_version, via_format, counts)
         if out.waypoints is not None and out.trajectory is not None:
             folder = root / tspec.path
@@ -212,7 +214,7 @@ def write_release(root: Path, preset: Preset, seed: int,
     specs = [s for s in plan_teaching(preset, seed)
              if s.illumination == ill and s.transformation in RELEASE_FOLDERS]
     for spec in _progress(specs, "teaching", progress):
-        frames = _teach(spec, preset, seed)
+        frames = render_teaching_spec(spec, preset, seed)
         base = root / RELEASE_FOLDERS[spec.transformation]
         for i, frame in enumerate(frames):
             _put(base / "Images" / spec.instance / f"{i:06d}.jpg", frame.jpeg)
@@ -223,9 +225,9 @@ def write_release(root: Path, preset: Preset, seed: int,
                         m[obj.mask] = 255
                 _put(base / "Masks" / spec.instance / f"{i:06d}.png", _gray_png(m))
         counts.add(len(frames), len(frames) if spec.annotated else 0, 0)
-    annotated = _task_annotated(preset)
+    annotated = task_annotated(preset)
     for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
-        out = _task(tspec, preset, seed)
+        out = render_task_spec(tspec, preset, seed)
         group = tspec.actor.capitalize()
         name = f"{tspec.task}_{tspec.session}"
         base = root / "Tasks" / group
