@@ -20,6 +20,8 @@ from ivos_bench.errors import IvosError
 VERBS: dict[str, tuple[str, str]] = {
     "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
     "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
+    "validate": ("ivos_bench.cli.validate:validate", "Check VIA annotations, frames and sessions; report every problem."),
+    "convert": ("ivos_bench.cli.convert:convert", "Convert a VIA file to VIA 2, VIA 3 or COCO (RLE masks)."),
     "index": ("ivos_bench.cli.index:index", "Build the unified Parquet index of a dataset folder."),
     "info": ("ivos_bench.cli.info:info", "Summarize an index: sequences, frames, annotations, trajectories."),
     "export": ("ivos_bench.cli.export:export", "Export an index (or a selection) to DAVIS or COCO."),

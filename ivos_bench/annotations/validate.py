@@ -1,0 +1,494 @@
+"""Find everything wrong with VIA annotations, alone or inside a dataset.
+
+:func:`validate_path` takes a VIA file, a frames folder holding a VIA file, or an IVOS raw
+dataset root (``ROOT/dataset.json`` + ``*/session.json``, docs/data-layout.md) and returns
+every :class:`Problem` found, each located by file, frame and region (and line/column for
+syntax errors). Image sizes come from image headers only (Pillow's lazy open).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from ivos_bench.annotations.geometry import circle_through
+from ivos_bench.annotations.model import ROLES, Region, ShapeKind, ViaProject
+from ivos_bench.annotations.schema import CATEGORIES
+from ivos_bench.annotations.via_read import ReadIssue, parse_via
+from ivos_bench.errors import InputUnreadable, IvosError
+
+FRAME_EXTENSIONS = (".jpg", ".jpeg", ".png")
+ANNOTATION_NAMES = ("annotations.json", "annotations.csv")
+_INSTANCE_RE = re.compile(r"^([a-z_]+?)(\d+)$")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem. ``severity`` is ``error`` or ``warning``; ``code`` a stable short id
+    (e.g. ``json-syntax``, ``self-intersection``); ``frame`` the frame file name;
+    ``region`` the region's index within its frame."""
+
+    severity: str
+    code: str
+    message: str
+    file: str | None = None
+    frame: str | None = None
+    region: int | None = None
+    line: int | None = None
+    column: int | None = None
+
+    def location(self) -> str:
+        """``file:line:column, frame F, region R`` (the parts that are known)."""
+        where = self.file or ""
+        if self.line is not None:
+            where += f":{self.line}" + (f":{self.column}" if self.column is not None else "")
+        parts = [where] if where else []
+        if self.frame is not None:
+            parts.append(f"frame {self.frame}")
+        if self.region is not None:
+            parts.append(f"region {self.region}")
+        return ", ".join(parts)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class _Report:
+    def __init__(self) -> None:
+        self.problems: list[Problem] = []
+
+    def add(self, severity: str, code: str, message: str, file: str | Path | None = None,
+            frame: str | None = None, region: int | None = None, line: int | None = None,
+            column: int | None = None) -> None:
+        self.problems.append(Problem(severity, code, message,
+                                     None if file is None else str(file), frame, region, line,
+                                     column))
+
+
+# ---------------------------------------------------------------- geometry checks
+
+
+def _segments_intersect(p: np.ndarray) -> tuple[int, int] | None:
+    """First pair (i, j) of non-adjacent polygon edges that touch or cross, else None.
+    Edge i runs from vertex i to vertex i+1 (closing edge included)."""
+    n = len(p)
+    if n < 4:
+        return None
+    a, b = p, np.roll(p, -1, axis=0)
+    d = b - a
+
+    def orient(o: np.ndarray, u: np.ndarray, q: np.ndarray) -> np.ndarray:
+        # sign of cross((u - o), (q - o)), pairwise over edges i (o, u) and points q
+        return np.sign((u[:, None, 0] - o[:, None, 0]) * (q[None, :, 1] - o[:, None, 1])
+                       - (u[:, None, 1] - o[:, None, 1]) * (q[None, :, 0] - o[:, None, 0]))
+
+    o1 = orient(a, b, a)  # edge i vs start of edge j
+    o2 = orient(a, b, b)  # edge i vs end of edge j
+    cross = (o1 * o2 <= 0) & (o1.T * o2.T <= 0)
+    # collinear pairs: only an overlap of their extents counts
+    col = (o1 == 0) & (o2 == 0)
+    if col.any():
+        lo_i, hi_i = np.minimum(a, b), np.maximum(a, b)
+        overlap = np.all((lo_i[:, None, :] <= hi_i[None, :, :])
+                         & (lo_i[None, :, :] <= hi_i[:, None, :]), axis=2)
+        cross = np.where(col, overlap, cross)
+    idx = np.arange(n)
+    adjacent = (np.abs(idx[:, None] - idx[None, :]) <= 1) \
+        | (np.abs(idx[:, None] - idx[None, :]) == n - 1)
+    cross &= ~adjacent
+    cross &= (np.abs(d).sum(axis=1) > 0)[:, None]
+    hits = np.argwhere(np.triu(cross, 1))
+    return (int(hits[0, 0]), int(hits[0, 1])) if len(hits) else None
+
+
+def _check_region(rep: _Report, file: str, frame: str, r: Region,
+                  size: tuple[int, int] | None) -> None:
+    k, p = r.shape.kind, r.shape.params
+    pts = r.shape.points
+
+    def err(code: str, msg: str) -> None:
+        rep.add("error", code, msg, file, frame, r.index)
+
+    def warn(code: str, msg: str) -> None:
+        rep.add("warning", code, msg, file, frame, r.index)
+
+    if k == ShapeKind.POLYGON:
+        distinct = np.unique(pts, axis=0) if len(pts) else pts
+        if len(distinct) < 3:
+            err("few-vertices", f"polygon has {len(distinct)} distinct vertices (needs 3)")
+        else:
+            rel = pts - pts[0]
+            collinear = not np.any(rel[:, 0] * rel[1:2, 1] - rel[:, 1] * rel[1:2, 0]) \
+                and not np.any(rel[:, 0] * rel[:, None, 1] - rel[:, 1] * rel[:, None, 0])
+            keep = np.any(pts != np.roll(pts, 1, axis=0), axis=1)
+            clean = pts[keep] if keep.any() else pts[:1]
+            if collinear:
+                err("zero-area", "polygon has zero area (its vertices are collinear)")
+            elif (hit := _segments_intersect(clean)) is not None:
+                err("self-intersection",
+                    f"polygon edges {hit[0]} and {hit[1]} intersect (self-intersecting)")
+            if len(clean) < len(pts):
+                warn("repeated-vertex", f"polygon repeats {len(pts) - len(clean)} consecutive "
+                     "vertices")
+    elif k == ShapeKind.RECT:
+        if p.get("width", 0) <= 0 or p.get("height", 0) <= 0:
+            err("zero-area", f"rect has width {p.get('width')} and height {p.get('height')}")
+    elif k == ShapeKind.CIRCLE:
+        if p.get("r", 0) <= 0:
+            err("zero-area", f"circle has radius {p.get('r')}")
+    elif k == ShapeKind.ELLIPSE:
+        if p.get("rx", 0) <= 0 or p.get("ry", 0) <= 0:
+            err("zero-area", f"ellipse has radii {p.get('rx')}, {p.get('ry')}")
+    elif k == ShapeKind.EXTREME_CIRCLE:
+        try:
+            circle_through(pts)
+        except IvosError as exc:
+            err("zero-area", exc.message)
+    elif k == ShapeKind.EXTREME_RECT:
+        span = pts.max(axis=0) - pts.min(axis=0)
+        if np.any(span <= 0):
+            err("zero-area", "extreme rect has zero width or height")
+    if not k.has_area:
+        warn("no-area", f"a {k.value} has no area: it is kept but never becomes a mask")
+    if size is not None:
+        w, h = size
+        xs, ys = _extent(r)
+        if xs[0] < 0 or ys[0] < 0 or xs[1] > w or ys[1] > h:
+            warn("outside-image", f"{k.value} reaches outside the {w}x{h} image "
+                 f"(x {xs[0]:g}..{xs[1]:g}, y {ys[0]:g}..{ys[1]:g})")
+    _check_fields(rep, file, frame, r)
+
+
+def _extent(r: Region) -> tuple[tuple[float, float], tuple[float, float]]:
+    k, p, pts = r.shape.kind, r.shape.params, r.shape.points
+    if k == ShapeKind.RECT:
+        x0, x1 = sorted((p["x"], p["x"] + p["width"]))
+        y0, y1 = sorted((p["y"], p["y"] + p["height"]))
+        return (x0, x1), (y0, y1)
+    if k == ShapeKind.CIRCLE:
+        return (p["cx"] - p["r"], p["cx"] + p["r"]), (p["cy"] - p["r"], p["cy"] + p["r"])
+    if k == ShapeKind.ELLIPSE:
+        ct, st = math.cos(p.get("theta", 0.0)), math.sin(p.get("theta", 0.0))
+        ex, ey = math.hypot(p["rx"] * ct, p["ry"] * st), math.hypot(p["rx"] * st, p["ry"] * ct)
+        return (p["cx"] - ex, p["cx"] + ex), (p["cy"] - ey, p["cy"] + ey)
+    if k == ShapeKind.POINT and not len(pts):
+        return (p["cx"], p["cx"]), (p["cy"], p["cy"])
+    return (float(pts[:, 0].min()), float(pts[:, 0].max())), \
+        (float(pts[:, 1].min()), float(pts[:, 1].max()))
+
+
+def _check_fields(rep: _Report, file: str, frame: str, r: Region) -> None:
+    def err(code: str, msg: str) -> None:
+        rep.add("error", code, msg, file, frame, r.index)
+
+    def warn(code: str, msg: str) -> None:
+        rep.add("warning", code, msg, file, frame, r.index)
+
+    if r.role is None:
+        err("missing-role", "region has no 'role' attribute (object, human or distractor)")
+    elif r.role not in ROLES:
+        err("unknown-role", f"unknown role {r.role!r} (object, human or distractor)")
+    if r.role == "human":
+        return
+    if r.category is None:
+        err("missing-category", "region has no 'category' attribute")
+    elif r.category not in CATEGORIES:
+        if re.fullmatch(r"[a-z_]+", r.category):
+            warn("unknown-category", f"category {r.category!r} is not one of the 12 IVOS "
+                 "categories")
+        else:
+            err("unknown-category", f"category {r.category!r} is not a lower-case name")
+    if r.instance is None:
+        err("missing-instance", "region has no 'instance' attribute")
+    else:
+        m = _INSTANCE_RE.match(r.instance)
+        if m is None:
+            err("unknown-instance", f"instance {r.instance!r} is not category + digits "
+                "(e.g. bottle2)")
+        elif r.category is not None and m.group(1) != r.category:
+            err("instance-category-mismatch",
+                f"instance {r.instance!r} does not belong to category {r.category!r}")
+
+
+def _shape_key(r: Region) -> tuple[Any, ...]:
+    return (r.shape.kind, tuple(sorted(r.shape.params.items())), r.shape.points.tobytes())
+
+
+# ---------------------------------------------------------------- one VIA file
+
+
+def _issues_to_problems(rep: _Report, path: Path, issues: Iterable[ReadIssue]) -> None:
+    for i in issues:
+        code = "not-finite" if "not finite" in i.message else "malformed"
+        rep.add(i.severity, code, i.message, path, i.frame, i.region, i.line, i.column)
+
+
+def _read(rep: _Report, path: Path, fps: float | None) -> ViaProject | None:
+    issues: list[ReadIssue] = []
+    try:
+        project = parse_via(path, fps, issues)
+    except InputUnreadable as exc:
+        loc = exc.location
+        rep.add("error", "unreadable", exc.message, path, None, None,
+                loc.line if loc else None, loc.column if loc else None)
+        return None
+    except IvosError as exc:  # defensive: the lenient reader records instead of raising
+        rep.add("error", "malformed", exc.message, path)
+        return None
+    _issues_to_problems(rep, path, issues)
+    return project
+
+
+def _frame_name(r: Region, frames: list[str] | None) -> str:
+    if r.frame is not None and frames is not None and 0 <= r.frame < len(frames):
+        return frames[r.frame]
+    if r.frame is not None:
+        return f"{r.file}@{r.frame}"
+    if r.time is not None:
+        return f"{r.file}@{r.time:g}s"
+    return r.file
+
+
+def _check_project(rep: _Report, path: Path, project: ViaProject,
+                   frames: list[str] | None, sizes: dict[str, tuple[int, int]] | None,
+                   default_size: tuple[int, int] | None) -> None:
+    """Region checks, duplicates, frames not on disk and annotated-frame gaps."""
+    seen: dict[tuple[Any, ...], int] = {}
+    on_disk = set(frames) if frames is not None else None
+    missing: set[str] = set()
+    annotated: set[int] = set()
+    index_of = {n: i for i, n in enumerate(frames)} if frames is not None else {}
+    for r in project.regions:
+        frame = _frame_name(r, frames)
+        if on_disk is not None:
+            if r.frame is not None and frames is not None:
+                if not 0 <= r.frame < len(frames):
+                    if frame not in missing:
+                        missing.add(frame)
+                        rep.add("error", "frame-not-on-disk",
+                                f"region on frame {r.frame} but only {len(frames)} frames exist",
+                                path, frame)
+                    continue
+                annotated.add(r.frame)
+            elif r.time is None:
+                if frame not in on_disk:
+                    if frame not in missing:
+                        missing.add(frame)
+                        rep.add("error", "frame-not-on-disk",
+                                "annotation for a frame that is not in the frames folder",
+                                path, frame)
+                    continue
+                annotated.add(index_of[frame])
+        size = sizes.get(frame) if sizes is not None else None
+        _check_region(rep, str(path), frame, r, size or default_size)
+        key = (frame, r.time, *_shape_key(r))
+        if key in seen:
+            rep.add("error", "duplicate-region", f"duplicate of region {seen[key]} "
+                    "(same shape on the same frame)", path, frame, r.index)
+        else:
+            seen[key] = r.index
+    if frames is not None and on_disk is not None:
+        for f in project.files:
+            if f.name not in on_disk and not f.is_video and f.name not in missing \
+                    and not project.regions_of(f.name):
+                rep.add("warning", "frame-not-on-disk", "file entry for a frame that is not in "
+                        "the frames folder (it has no regions)", path, f.name)
+        _check_gaps(rep, path, sorted(annotated), frames)
+
+
+def _check_gaps(rep: _Report, path: Path, annotated: list[int], frames: list[str]) -> None:
+    """Warn where consecutive annotated frames are further apart than the usual step."""
+    if len(annotated) < 3:
+        return
+    steps = np.diff(annotated)
+    usual = Counter(steps.tolist()).most_common(1)[0][0]
+    for i, s in enumerate(steps.tolist()):
+        if s > usual:
+            a, b = annotated[i], annotated[i + 1]
+            rep.add("warning", "annotation-gap",
+                    f"no annotated frame between {frames[a]} and {frames[b]} "
+                    f"({s - 1} frames; annotations are otherwise every {usual})", path,
+                    frames[a])
+
+
+# ---------------------------------------------------------------- folders and datasets
+
+
+def _image_sizes(rep: _Report, folder: Path, names: list[str]) -> dict[str, tuple[int, int]]:
+    sizes = {}
+    for n in names:
+        try:
+            with Image.open(folder / n) as im:  # lazy: reads the header only
+                sizes[n] = (int(im.size[0]), int(im.size[1]))
+        except (OSError, ValueError, SyntaxError) as exc:
+            rep.add("error", "unreadable-image", f"cannot read the image header: {exc}",
+                    folder / n, n)
+    return sizes
+
+
+def _list_frames(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir()
+                  if p.is_file() and p.suffix.lower() in FRAME_EXTENSIONS
+                  and not p.name.startswith("."))
+
+
+def _find_via(folder: Path) -> Path | None:
+    for name in ANNOTATION_NAMES:
+        if (folder / name).is_file():
+            return folder / name
+    cands = sorted(p for p in folder.iterdir() if p.is_file()
+                   and p.suffix.lower() in (".json", ".csv") and p.name != "session.json")
+    return cands[0] if len(cands) == 1 else None
+
+
+def _validate_frames_folder(rep: _Report, folder: Path) -> None:
+    via = _find_via(folder)
+    if via is None:
+        raise InputUnreadable("no VIA file (annotations.json/.csv or a single .json/.csv) "
+                              "in this folder", file=folder)
+    frames_dir = folder / "frames" if (folder / "frames").is_dir() else folder
+    frames = _list_frames(frames_dir)
+    sizes = _image_sizes(rep, frames_dir, frames)
+    project = _read(rep, via, None)
+    if project is not None:
+        _check_project(rep, via, project, frames, sizes, None)
+
+
+def _int_field(rep: _Report, path: Path, meta: dict[str, Any], name: str) -> int | None:
+    v = meta.get(name)
+    if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+        rep.add("error", "session-field", f"session.json field {name!r} must be a positive "
+                f"integer, got {json.dumps(v)}", path)
+        return None
+    return v
+
+
+def _validate_session(rep: _Report, root: Path | None, sj: Path,
+                      dataset_fps: float | None) -> None:
+    folder = sj.parent
+    try:
+        meta = json.loads(sj.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        rep.add("error", "unreadable", f"JSON syntax error: {exc.msg}", sj, None, None,
+                exc.lineno, exc.colno)
+        return
+    except (OSError, UnicodeDecodeError) as exc:
+        rep.add("error", "unreadable", f"cannot read: {exc}", sj)
+        return
+    if not isinstance(meta, dict):
+        rep.add("error", "session-field", "session.json must be a JSON object", sj)
+        return
+    width = _int_field(rep, sj, meta, "width")
+    height = _int_field(rep, sj, meta, "height")
+    fps = meta.get("fps", dataset_fps)
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
+        rep.add("error", "session-field", f"session.json field 'fps' must be a positive "
+                f"number, got {json.dumps(fps)}", sj)
+        fps = None
+    if root is not None:
+        _check_path_fields(rep, sj, meta, folder.relative_to(root).parts)
+    frames_dir = folder / "frames"
+    frames = _list_frames(frames_dir) if frames_dir.is_dir() else []
+    if not frames_dir.is_dir():
+        rep.add("error", "no-frames", "session has no frames/ folder", folder)
+    n = meta.get("num_frames")
+    if isinstance(n, int) and not isinstance(n, bool) and n != len(frames):
+        rep.add("error", "frame-count", f"session.json says {n} frames, frames/ has "
+                f"{len(frames)}", sj)
+    sizes = _image_sizes(rep, frames_dir, frames) if frames else {}
+    if width is not None and height is not None:
+        for name, (w, h) in sizes.items():
+            if (w, h) != (width, height):
+                rep.add("error", "image-size", f"image is {w}x{h}, session.json says "
+                        f"{width}x{height}", frames_dir / name, name)
+    ann_name = meta.get("annotation", "annotations.json")
+    ann = folder / str(ann_name)
+    if not ann.is_file():
+        rep.add("warning", "no-annotations", f"session has no annotation file {ann_name!r}",
+                folder)
+        return
+    project = _read(rep, ann, float(fps) if fps else None)
+    if project is None:
+        return
+    if any(r.time is not None for r in project.regions) and not fps:
+        rep.add("error", "video-without-fps", "VIA 3 video times need the session's fps", ann)
+    default = (width, height) if width and height else None
+    _check_project(rep, ann, project, frames, sizes, default)
+    if meta.get("kind") == "teaching" and isinstance(meta.get("instance"), str):
+        for r in project.regions:
+            if r.role == "object" and r.instance is not None and r.instance != meta["instance"]:
+                rep.add("error", "instance-mismatch", f"object region is {r.instance!r} but "
+                        f"this is a teaching session of {meta['instance']!r}", ann,
+                        _frame_name(r, frames), r.index)
+
+
+def _check_path_fields(rep: _Report, sj: Path, meta: dict[str, Any],
+                       rel: tuple[str, ...]) -> None:
+    names: tuple[str, ...]
+    if len(rel) == 5 and rel[0] == "teaching":
+        names = ("category", "instance", "transformation", "illumination")
+        kind = "teaching"
+    elif len(rel) == 4 and rel[0] == "tasks":
+        names = ("task", "actor", "session")
+        kind = "task"
+    else:
+        rep.add("warning", "session-path", "session folder is neither "
+                "teaching/<category>/<instance>/<transformation>/<illumination> nor "
+                "tasks/<task>/<actor>/<session>", sj)
+        return
+    if meta.get("kind") != kind:
+        rep.add("error", "session-field", f"session.json kind {meta.get('kind')!r} but the "
+                f"folder is a {kind} session", sj)
+    for name, value in zip(names, rel[1:], strict=True):
+        if name in meta and meta[name] != value:
+            rep.add("error", "session-field", f"session.json {name} {meta[name]!r} does not "
+                    f"match the folder {value!r}", sj)
+
+
+def _validate_dataset(rep: _Report, root: Path, progress: bool) -> None:
+    try:
+        info = json.loads((root / "dataset.json").read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        rep.add("error", "unreadable", f"JSON syntax error: {exc.msg}", root / "dataset.json",
+                None, None, exc.lineno, exc.colno)
+        return
+    fps = info.get("fps") if isinstance(info, dict) else None
+    sessions = sorted(root.glob("*/**/session.json"))
+    if not sessions:
+        rep.add("warning", "no-sessions", "dataset has no */session.json", root)
+    from tqdm import tqdm
+
+    for sj in tqdm(sessions, desc="validate", unit="session", disable=not progress):
+        _validate_session(rep, root, sj, fps if isinstance(fps, (int, float)) else None)
+
+
+def validate_path(path: str | Path, *, progress: bool = False) -> list[Problem]:
+    """Every problem in a VIA file, a frames folder with a VIA file, or an IVOS raw
+    dataset root (or one session folder). Raises InputUnreadable when ``path`` does not
+    exist or is a folder holding none of these; problems in files below it are reported,
+    never raised. ``progress`` shows a tqdm bar over a dataset's sessions (stderr)."""
+    path = Path(path)
+    rep = _Report()
+    if path.is_file():
+        project = _read(rep, path, None)
+        if project is not None:
+            _check_project(rep, path, project, None, None, None)
+    elif path.is_dir():
+        if (path / "dataset.json").is_file():
+            _validate_dataset(rep, path, progress)
+        elif (path / "session.json").is_file():
+            _validate_session(rep, None, path / "session.json", None)
+        else:
+            _validate_frames_folder(rep, path)
+    else:
+        raise InputUnreadable("no such file or folder", file=path)
+    return rep.problems
