@@ -319,7 +319,7 @@ def _extract_members(zf: zipfile.ZipFile, members: list[tuple[zipfile.ZipInfo, P
     with atomic_dir(dest_dir) as tmp:
         root = tmp.resolve()
         budget = limits.max_total_bytes
-        for info, rel in members:
+        for info, rel in _progress(members, "extracting submission", unit="file"):
             target = root.joinpath(*rel.parts)
             target.parent.mkdir(parents=True, exist_ok=True)
             # defence in depth: the parent we write into must still lie inside root
@@ -440,12 +440,13 @@ class PackSummary:
     sha256: str
 
 
-def _progress(items: list[Any], desc: str) -> Any:
+def _progress(items: list[Any], desc: str, unit: str = "frame") -> Any:
+    """A tqdm bar on stderr over ``items``, shown only on a terminal."""
     import sys
 
     from tqdm import tqdm
 
-    return tqdm(items, desc=desc, unit="frame", file=sys.stderr,
+    return tqdm(items, desc=desc, unit=unit, file=sys.stderr,
                 disable=not sys.stderr.isatty(), leave=False)
 
 

@@ -239,6 +239,16 @@ def test_unreadable_and_existing_destination(work: Path) -> None:
     assert listing(work / "out") == ["keep.txt"]
 
 
+@given(st.binary(max_size=64))
+def test_png_header_only_raises_value_error(data: bytes) -> None:
+    for blob in (data, PNG[:8] + data, PNG[:33] + data, PNG[: len(data) % 40]):
+        try:
+            width, height, _, _ = png_header(blob)
+        except ValueError:
+            continue
+        assert width > 0 and height > 0
+
+
 def test_png_header_reads_size() -> None:
     assert png_header(label_png([[0] * 5] * 3))[:2] == (5, 3)
     with pytest.raises(ValueError, match="signature"):
