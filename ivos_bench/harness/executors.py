@@ -22,6 +22,9 @@ from ivos_bench.harness.units import UnitResult, UnitTask, execute_unit
 
 EXECUTORS = ("local", "dask")
 
+#: Seconds to wait for a Dask scheduler at ``--address``.
+CONNECT_TIMEOUT_S = 20.0
+
 
 class InProcessExecutor:
     """Run units here, in order; ``idx`` is the index already open in this process."""
@@ -38,8 +41,23 @@ class InProcessExecutor:
         pass
 
 
+#: Modules a forkserver imports once, so that each worker starts without re-importing them.
+_PRELOAD = ["ivos_bench.harness.units", "ivos_bench.index.api", "ivos_bench.evaluate",
+            "ivos_bench.masks", "cv2", "pandas", "pyarrow.parquet"]
+
+
+def _mp_context() -> multiprocessing.context.BaseContext:
+    """``forkserver`` where available (no fork of a threaded client, imports done once),
+    else ``spawn``."""
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(_PRELOAD)
+        return ctx
+    return multiprocessing.get_context("spawn")
+
+
 class ProcessExecutor:
-    """A pool of ``workers`` spawned processes (spawn: safe with torch and threads)."""
+    """A pool of ``workers`` local processes (forkserver/spawn: safe with torch and threads)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
@@ -50,7 +68,7 @@ class ProcessExecutor:
         if not tasks:
             return
         self._pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
-                                            mp_context=multiprocessing.get_context("spawn"))
+                                            mp_context=_mp_context())
         futures = [self._pool.submit(execute_unit, task) for task in tasks]
         for future in cf.as_completed(futures):
             yield future.result()
@@ -77,7 +95,7 @@ class DaskExecutor:
         self._cluster: Any = None
         try:
             if address:
-                self.client = Client(address, timeout="20s")
+                self.client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
             else:
                 self._cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
                                              processes=True, dashboard_address=None)

@@ -226,6 +226,6 @@ def test_workers_give_byte_identical_results(release_index: Path, tmp_path: Path
     assert files(tmp_path / "one") == files(tmp_path / "two")
     assert files(tmp_path / "one", "probabilities") == files(tmp_path / "two", "probabilities")
     pd.testing.assert_frame_equal(one.scores, two.scores)
-    other = run_segmenter(release_index, plugin("SeededNoise"), "hri", tmp_path / "other",
-                          progress=False, seed=8)
+    run_segmenter(release_index, plugin("SeededNoise"), "hri", tmp_path / "other",
+                  progress=False, seed=8)
     assert files(tmp_path / "other") != files(tmp_path / "one")
