@@ -1,0 +1,54 @@
+"""`ivos-bench synth` and `ivos-bench demo` on the command line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ivos_bench.cli import main
+
+
+def _run(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out = capsys.readouterr()
+    return int(exc.value.code or 0), out.out, out.err
+
+
+def test_synth_writes_and_refuses_to_overwrite(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "d"
+    code, stdout, _ = _run(["synth", str(out), "--preset", "tiny", "--layout", "davis",
+                            "--seed", "2"], capsys)
+    assert code == 0 and "3 sequences" in stdout
+    assert (out / "ImageSets" / "2017" / "train.txt").exists()
+    code, _, err = _run(["synth", str(out), "--preset", "tiny", "--layout", "davis"], capsys)
+    assert code != 0 and "not empty" in err and "Traceback" not in err
+    code, _, _ = _run(["synth", str(out), "--preset", "tiny", "--layout", "davis", "--force"],
+                      capsys)
+    assert code == 0
+    code, _, err = _run(["synth", str(tmp_path / "x"), "--preset", "nope"], capsys)
+    assert code != 0 and "nope" in err
+
+
+def test_demo_generates_into_the_cache_once(tmp_path: Path, monkeypatch,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    import ivos_bench.synth as synth
+
+    calls = []
+    real = synth.generate
+
+    def fake_generate(out, preset, seed, layout, force=False):  # type: ignore[no-untyped-def]
+        calls.append((Path(out), preset, layout))
+        return real(out, "tiny", seed, layout, force=force, progress=False)
+
+    monkeypatch.setenv("IVOS_BENCH_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(synth, "generate", fake_generate)
+    code, stdout, _ = _run(["demo"], capsys)
+    assert code == 0
+    base = tmp_path / "cache" / "small-seed0"
+    assert [(c[1], c[2]) for c in calls] == [("small", "raw"), ("small", "davis")]
+    assert (base / "raw" / "dataset.json").exists() and (base / "davis" / "JPEGImages").is_dir()
+    code, stdout, _ = _run(["demo"], capsys)
+    assert code == 0 and stdout.count("(cached)") == 2 and len(calls) == 2
