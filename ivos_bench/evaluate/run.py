@@ -33,6 +33,10 @@ FRAME_RULES = {
 }
 
 
+#: Frames per unit of parallel work (a sequence is split into chunks of this many frames).
+CHUNK_FRAMES = 32
+
+
 @dataclass(frozen=True)
 class _Eval:
     """A picklable ``Evaluation``."""
@@ -100,7 +104,13 @@ def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
         if lost:
             raise IvosError(f"the protocol plan scores frame(s) {lost[:5]} that sequence {seq!r} "
                             "does not have in the index")
-        jobs.append(_Job(seq, tuple(by_seq[seq]), tuple((i, names[i]) for i in wanted)))
+        # chunks of frames, so that one long video still spreads over the workers
+        for start in range(0, len(wanted), CHUNK_FRAMES):
+            part = set(wanted[start:start + CHUNK_FRAMES])
+            evs = tuple(_Eval(e.sequence_id, tuple(i for i in e.frame_indices if i in part),
+                              e.object_ids, e.split) for e in by_seq[seq])
+            jobs.append(_Job(seq, tuple(e for e in evs if e.frame_indices),
+                             tuple((i, names[i]) for i in sorted(part))))
     return jobs
 
 
@@ -114,7 +124,7 @@ def _progress(total: int, enabled: bool | None) -> Any:
     from tqdm import tqdm
 
     disable = not sys.stderr.isatty() if enabled is None else not enabled
-    return tqdm(total=total, desc="evaluate", unit="seq", file=sys.stderr, disable=disable)
+    return tqdm(total=total, desc="evaluate", unit="chunk", file=sys.stderr, disable=disable)
 
 
 def _pool_context() -> Any:

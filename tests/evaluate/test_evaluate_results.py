@@ -88,12 +88,18 @@ def test_scores_every_planned_frame_from_the_png_files(world: tuple[FakeIndex, P
     assert res.global_table().loc[0, "Objects"] == 4
 
 
-def test_same_numbers_for_any_worker_count(world: tuple[FakeIndex, Path]) -> None:
+def test_same_numbers_for_any_worker_count_and_chunking(world: tuple[FakeIndex, Path],
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     idx, results = world
     one = evaluate_results(idx, results, "semi-supervised", workers=1)
     two = evaluate_results(idx, results, "semi-supervised", workers=2)
     pd.testing.assert_frame_equal(one.per_frame(), two.per_frame())
     assert one.to_json() == two.to_json()
+    import ivos_bench.evaluate.run as run_mod
+
+    monkeypatch.setattr(run_mod, "CHUNK_FRAMES", 2)  # sequences split over several jobs
+    three = evaluate_results(idx, results, "semi-supervised", workers=3)
+    pd.testing.assert_frame_equal(one.per_frame(), three.per_frame())
 
 
 def test_missing_predictions_fail_with_a_list_or_score_empty(
