@@ -58,7 +58,7 @@ class Motion(Segmenter):
     def _mask(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         import cv2
 
-        dis = cv2.DISOpticalFlow_create(_DIS_PRESETS[self.config.preset])
+        dis = cv2.DISOpticalFlow.create(_DIS_PRESETS[self.config.preset])
         flow = dis.calc(a, b, None)
         mag = np.sqrt(flow[..., 0] ** 2 + flow[..., 1] ** 2)
         scale = max(float(mag.max()), self.config.min_motion)
