@@ -143,3 +143,30 @@ def test_hri_binary_predictions_score_the_taught_instance(release: tuple[Index, 
     assert (df["J"] == 1.0).all() and (df["F"] == 1.0).all()
     assert set(res.miou_per_split()) == {s for s in (e.split for e in evs) if s}
     assert "teaching frames excluded" in res.frame_rule
+
+
+def test_cli_error_is_one_line_naming_the_missing_files(davis: tuple[Index, Path],
+                                                        tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    idx, results = davis
+    partial = tmp_path / "partial"
+    (partial / "solo").mkdir(parents=True)
+    (partial / "solo" / "00000.png").write_bytes((results / "solo" / "00000.png").read_bytes())
+    cmd = [sys.executable, "-m", "ivos_bench", "evaluate", str(idx.path), "--results",
+           str(partial), "--protocol", "unsupervised", "--sequence", "solo"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1
+    assert r.stderr.startswith("error: ") and "Traceback" not in r.stderr
+    assert "5 prediction(s) missing" in r.stderr and "solo/00005.png" in r.stderr
+    from click.testing import CliRunner
+
+    from ivos_bench.cli import cli
+
+    out = tmp_path / "out"
+    res = CliRunner().invoke(cli, [*cmd[3:], "--allow-missing", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "frames scored: unsupervised" in res.stderr and "5 missing" in res.stderr
+    assert "J&F-Mean" in res.stdout
+    assert len(pd.read_parquet(out / "scores.parquet")) == 6
