@@ -59,8 +59,9 @@ class Motion(Segmenter):
         import cv2
 
         dis = cv2.DISOpticalFlow.create(_DIS_PRESETS[self.config.preset])
-        flow = dis.calc(a, b, None)
-        mag = np.sqrt(flow[..., 0] ** 2 + flow[..., 1] ** 2)
+        flow = np.zeros((*a.shape[:2], 2), np.float32)
+        flow = np.asarray(dis.calc(a, b, flow))
+        mag = np.hypot(flow[..., 0], flow[..., 1])
         scale = max(float(mag.max()), self.config.min_motion)
         return (mag / scale) >= self.config.threshold
 
