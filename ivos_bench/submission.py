@@ -500,7 +500,8 @@ def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str
 def _index_files(results_dir: Path, idx: Any) -> dict[str, Path]:
     """Every file of the results folder, each checked to be a PNG of a frame of the index."""
     names: dict[str, set[str]] = {}
-    for seq, name in zip(idx.frames()["sequence_id"], idx.frames()["name"], strict=True):
+    table = idx.frames()
+    for seq, name in zip(table["sequence_id"], table["name"], strict=True):
         names.setdefault(str(seq), set()).add(str(name))
     found: dict[str, Path] = {}
     for path in sorted(results_dir.rglob("*")):
