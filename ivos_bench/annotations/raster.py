@@ -37,6 +37,16 @@ def _first_center_at_or_after(v: np.ndarray) -> np.ndarray:
     return np.where(k + 0.5 < v, k + 1, k)
 
 
+def _first_center_scalar(v: float) -> int:
+    """Scalar :func:`_first_center_at_or_after`."""
+    k = math.ceil(v - 0.5)
+    if k - 0.5 >= v:
+        k -= 1
+    elif k + 0.5 < v:
+        k += 1
+    return k
+
+
 def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     """bool (height, width) mask of the polygon ``points_xy`` (N, 2 x/y, pixels, not
     closed: the last vertex joins the first) under the even-odd pixel-centre rule above.
@@ -44,34 +54,40 @@ def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     Raises IvosError for non-finite or absurd (> 1e9 px) coordinates."""
     _check_size(height, width)
     mask = np.zeros((height, width), dtype=bool)
-    pts = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
-    if not np.all(np.isfinite(pts)):
-        raise IvosError("polygon has a non-finite vertex coordinate")
-    if pts.size and np.abs(pts).max() > MAX_COORD:
+    pts = np.asarray(points_xy, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1:] != (2,):
+        pts = pts.reshape(-1, 2)
+    if pts.size and not float(np.abs(pts).max()) <= MAX_COORD:  # also catches NaN
+        if not np.all(np.isfinite(pts)):
+            raise IvosError("polygon has a non-finite vertex coordinate")
         raise IvosError(f"polygon vertex coordinate beyond ±{MAX_COORD:g} px")
     if len(pts) < 3 or height == 0 or width == 0:
         return mask
     x0, y0 = pts[:, 0], pts[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    r0 = max(0, int(_first_center_at_or_after(np.array([y0.min()]))[0]))
-    r1 = min(height, int(_first_center_at_or_after(np.array([y0.max()]))[0]))  # exclusive
+    x1, y1 = np.empty_like(x0), np.empty_like(y0)  # the next vertex (np.roll is slower)
+    x1[:-1], x1[-1] = x0[1:], x0[0]
+    y1[:-1], y1[-1] = y0[1:], y0[0]
+    r0 = max(0, _first_center_scalar(float(y0.min())))
+    r1 = min(height, _first_center_scalar(float(y0.max())))  # exclusive
     if r0 >= r1:
         return mask
     yc = np.arange(r0, r1, dtype=np.float64) + 0.5
-    crosses = (y0[:, None] <= yc[None, :]) != (y1[:, None] <= yc[None, :])
+    crosses = (y0[:, None] <= yc) != (y1[:, None] <= yc)
     e, r = np.nonzero(crosses)
     if e.size == 0:
         return mask
     y = yc[r]
-    xc = x0[e] + (y - y0[e]) * (x1[e] - x0[e]) / (y1[e] - y0[e])
+    xe = x0[e]
+    xc = xe + (y - y0[e]) * (x1[e] - xe) / (y1[e] - y0[e])
     order = np.lexsort((xc, r))
     rs, xs = r[order], xc[order]
     # each row has an even number of crossings; inside = [x1, x2) U [x3, x4) ...
-    rows = rs[0::2]
-    lo = np.clip(_first_center_at_or_after(np.clip(xs[0::2], -1.0, width + 1.0)), 0, width)
-    hi = np.clip(_first_center_at_or_after(np.clip(xs[1::2], -1.0, width + 1.0)), 0, width)
+    # (clipping to [-1, width + 1] keeps every comparison with centres in 0.5..width-0.5)
+    cols = _first_center_at_or_after(np.clip(xs, -1.0, width + 1.0))
+    np.clip(cols, 0, width, out=cols)
+    lo, hi = cols[0::2], cols[1::2]
     keep = lo < hi
-    rows, lo_i, hi_i = rows[keep], lo[keep].astype(np.intp), hi[keep].astype(np.intp)
+    rows, lo_i, hi_i = rs[0::2][keep], lo[keep].astype(np.intp), hi[keep].astype(np.intp)
     if rows.size == 0:
         return mask
     c0, c1 = int(lo_i.min()), int(hi_i.max())
