@@ -159,7 +159,8 @@ def _check_region(rep: _Report, file: str, frame: str, r: Region,
             err("zero-area", "extreme rect has zero width or height")
     if not k.has_area:
         warn("no-area", f"a {k.value} has no area: it is kept but never becomes a mask")
-    if size is not None:
+    if size is not None and (len(pts) or k in (ShapeKind.RECT, ShapeKind.CIRCLE,
+                                                 ShapeKind.ELLIPSE, ShapeKind.POINT)):
         w, h = size
         xs, ys = _extent(r)
         if xs[0] < 0 or ys[0] < 0 or xs[1] > w or ys[1] > h:

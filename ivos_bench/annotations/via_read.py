@@ -271,8 +271,11 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
         except _Skip:
             continue
         raw = e.get("regions", [])
-        if isinstance(raw, dict):
-            items = list(raw.values())
+        if isinstance(raw, dict):  # VIA 1: {"0": region, "1": ...}; ids are positions
+            keys = list(raw)
+            if all(isinstance(k, str) and k.isdigit() for k in keys):
+                keys.sort(key=int)
+            items = [raw[k] for k in keys]
         elif isinstance(raw, list):
             items = raw
         else:

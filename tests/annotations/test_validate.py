@@ -177,3 +177,11 @@ def test_validate_never_raises_on_mutated_files(tmp_path, seed):
     path.write_text("".join(chars))
     problems = validate_path(path)
     assert all(p.severity in ("error", "warning") for p in problems)
+
+
+def test_empty_polygon_on_a_known_size_frame_is_reported_not_crashed(tmp_path):
+    _frames(tmp_path, 1)
+    (tmp_path / "annotations.json").write_text(json.dumps(_via2({"000000.png": [
+        _poly([], [])]})))
+    (p,) = validate_path(tmp_path)
+    assert (p.code, p.frame, p.region) == ("few-vertices", "000000.png", 0)

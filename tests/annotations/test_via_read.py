@@ -176,3 +176,14 @@ def test_malformed_region_names_file_frame_and_region(tmp_path):
     loc = exc.value.location
     assert loc is not None and (loc.frame, loc.region) == ("a.jpg", 1)
     assert "all_points_y" in str(exc.value) and "a.json" in str(exc.value)
+
+
+def test_via1_region_ids_give_the_order(tmp_path):
+    rect = {"name": "rect", "x": 0, "y": 0, "width": 1, "height": 1}
+    regions = {str(i): {"shape_attributes": {**rect, "x": i}, "region_attributes": {}}
+               for i in (10, 2, 0, 1)}
+    p = read_via(_write(tmp_path, {"a.jpg1": {"fileref": "", "size": 1, "filename": "a.jpg",
+                                              "base64_img_data": "", "file_attributes": {},
+                                              "regions": regions}}))
+    assert [r.shape.params["x"] for r in p.regions] == [0, 1, 2, 10]
+    assert [r.index for r in p.regions] == [0, 1, 2, 3]
