@@ -10,7 +10,6 @@ previous index as it was).
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -24,13 +23,11 @@ from ivos_bench import __version__
 from ivos_bench.atomic import atomic_dir, write_text
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.index.fingerprint import Fingerprint
+from ivos_bench.index.regions import ParsedRegions, parse_regions, parse_regions_job
 from ivos_bench.index.schema import INFO_PATH, SCHEMA_VERSION, SORT_KEYS, TABLES, IndexInfo
 from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
 from ivos_bench.layouts import load_layout
-from ivos_bench.layouts.base import LoadedDataset, SequenceSource, category_of
-
-#: Order of roles when numbering raw objects: object first, then distractors, then humans.
-ROLE_ORDER = {"object": 0, "distractor": 1, "human": 2}
+from ivos_bench.layouts.base import LoadedDataset, SequenceSource
 
 
 class Reporter:
@@ -65,7 +62,20 @@ class _Tables:
         return len(self.cols[table]["sequence_id" if table != "splits" else "split"])
 
     def arrow(self, table: str) -> pa.Table:
-        t = pa.Table.from_pydict(self.cols[table], schema=TABLES[table])
+        schema = TABLES[table]
+        arrays = []
+        for f in schema:
+            values = self.cols[table][f.name]
+            if pa.types.is_list(f.type) and values and isinstance(values[0], np.ndarray):
+                # float arrays per row -> one ListArray without Python floats
+                lengths = np.fromiter((len(v) for v in values), np.int32, len(values))
+                offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32)
+                flat = np.concatenate(values).astype(np.float32, copy=False)
+                arrays.append(pa.ListArray.from_arrays(pa.array(offsets), pa.array(flat),
+                                                       type=f.type))
+            else:
+                arrays.append(pa.array(values, type=f.type))
+        t = pa.Table.from_arrays(arrays, schema=schema)
         keys = [(k, "ascending") for k in SORT_KEYS[table]]
         return t.sort_by(keys) if t.num_rows else t
 
@@ -128,7 +138,7 @@ class _Builder:
         return w, h
 
     # -- one sequence -------------------------------------------------------------------
-    def sequence(self, s: SequenceSource) -> None:
+    def sequence(self, s: SequenceSource, parsed: ParsedRegions | None = None) -> None:
         self.fp.line("sequence", s.sequence_id)
         for f in s.meta_files:
             self.fp.file("meta", f)
@@ -138,7 +148,9 @@ class _Builder:
         annotated: set[int] = set()
         mask_source = "none"
         if s.annotation_path is not None:
-            annotated = self._regions(s, names, w, h)
+            if parsed is None:
+                parsed = parse_regions(str(s.annotation_path), s.fps, [p.name for p in s.frames])
+            annotated = self._regions(s, parsed)
             mask_source = "regions"
         elif s.mask_files:
             annotated = self._masks(s, w, h)
@@ -159,70 +171,20 @@ class _Builder:
                    mask_source=mask_source, has_trajectory=has_traj)
         self.seq_rows.append(row)
 
-    def _regions(self, s: SequenceSource, names: list[str], w: int | None,
-                 h: int | None) -> set[int]:
-        from ivos_bench.annotations import read_via
-        from ivos_bench.index.geometry import bbox_area
-
+    def _regions(self, s: SequenceSource, parsed: ParsedRegions) -> set[int]:
         assert s.annotation_path is not None
-        ann = s.annotation_path
-        self.fp.file("annotation", ann)
-        project = read_via(ann, fps=s.fps)
-        by_name = {p.name: i for i, p in enumerate(s.frames)}
-        by_stem = {n: i for i, n in enumerate(names)}
-        keys: dict[tuple[str | None, str], str | None] = {}
-        pending: list[tuple[int, Any, tuple[str | None, str]]] = []
-        missing: list[str] = []
-        for r in project.regions:
-            if r.frame is not None:
-                fi: int | None = r.frame if 0 <= r.frame < len(s.frames) else None
-            else:
-                base = r.file.replace("\\", "/").rsplit("/", 1)[-1]
-                fi = by_name.get(base)
-                if fi is None:
-                    fi = by_stem.get(base.rsplit(".", 1)[0])
-            if fi is None:
-                missing.append(r.file if r.frame is None else f"{r.file} frame {r.frame}")
-                continue
-            role = r.role
-            if role is None:
-                self.rep.warn(f"{ann}: frame {r.file}, region {r.index}: no role attribute; "
-                              "taken as role object")
-                role = "object"
-            elif role not in ROLE_ORDER:
-                self.rep.warn(f"{ann}: frame {r.file}, region {r.index}: unknown role "
-                              f"{role!r} (object, distractor, human)")
-            inst = r.instance or None
-            key = (inst, role)
-            if key not in keys or keys[key] is None:
-                keys[key] = r.category or (category_of(inst) if inst else
-                                           "human" if role == "human" else None)
-            pending.append((fi, r, key))
-        if missing:
-            raise IvosError(f"annotates {len(missing)} frame(s) missing on disk in frames/, "
-                            f"first {missing[0]!r}", file=ann, frame=missing[0])
-        order = sorted(keys, key=lambda k: (ROLE_ORDER.get(k[1], 3), k[1], k[0] or ""))
-        ids = {k: i + 1 for i, k in enumerate(order)}
-        frames_of: dict[int, set[int]] = {i: set() for i in ids.values()}
-        annotated: set[int] = set()
-        for fi, r, key in pending:
-            oid = ids[key]
-            frames_of[oid].add(fi)
-            annotated.add(fi)
-            x, y, bw, bh, area = bbox_area(r.shape)
-            pts = r.shape.points
-            self.t.add("regions", sequence_id=s.sequence_id, frame_index=fi, name=names[fi],
-                       region_index=r.index, object_id=oid, shape_kind=r.shape.kind.value,
-                       points_x=pts[:, 0].tolist(), points_y=pts[:, 1].tolist(),
-                       params=json.dumps(r.shape.params, sort_keys=True), bbox_x=x, bbox_y=y,
-                       bbox_w=bw, bbox_h=bh, area=area, category=r.category,
-                       instance=r.instance or None, role=key[1],
-                       attributes=json.dumps(r.attributes, sort_keys=True, default=str))
-        for key, oid in ids.items():
-            self.t.add("objects", sequence_id=s.sequence_id, object_id=oid, instance=key[0],
-                       category=keys[key], role=key[1], source_value=None,
-                       num_frames=len(frames_of[oid]))
-        return annotated
+        self.fp.file("annotation", s.annotation_path)
+        for w in parsed.warnings:
+            self.rep.warn(w)
+        cols = self.t.cols["regions"]
+        n = len(parsed.columns["frame_index"])
+        cols["sequence_id"].extend([s.sequence_id] * n)
+        for c, values in parsed.columns.items():
+            cols[c].extend(values)
+        for oid, inst, cat, role, nf in parsed.objects:
+            self.t.add("objects", sequence_id=s.sequence_id, object_id=oid, instance=inst,
+                       category=cat, role=role, source_value=None, num_frames=nf)
+        return set(parsed.annotated)
 
     def _masks(self, s: SequenceSource, w: int | None, h: int | None) -> set[int]:
         values: dict[int, set[int]] = {}  # pixel value -> frames
@@ -332,17 +294,42 @@ def _progress(items: list[SequenceSource], enabled: bool | None) -> Any:
     return tqdm(items, desc="index", unit="seq", disable=disable, file=sys.stderr)
 
 
+PARALLEL_BYTES = 2 << 20
+
+
+def _parse_all(seqs: list[SequenceSource], workers: int | None) -> dict[str, ParsedRegions]:
+    """Parse every VIA file, in worker processes when worth it; results keyed by sequence."""
+    import os
+
+    jobs = [(s.sequence_id, (str(s.annotation_path), s.fps, [p.name for p in s.frames]))
+            for s in seqs if s.annotation_path is not None]
+    if workers is None:
+        size = sum(os.path.getsize(j[1][0]) for j in jobs)
+        workers = min(4, os.cpu_count() or 1) if size > PARALLEL_BYTES else 1
+    if workers <= 1 or len(jobs) < 2:
+        return {}
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        results = pool.map(parse_regions_job, [j[1] for j in jobs], chunksize=4)
+        return {sid: r for (sid, _), r in zip(jobs, results, strict=True)}
+
+
 def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
                 strict: bool = False, force: bool = False,
                 split_sets: list[SplitSet] | None = None,
                 warn: Callable[[str], None] | None = None,
-                progress: bool | None = None) -> IndexInfo:
+                progress: bool | None = None, workers: int | None = None) -> IndexInfo:
     """Index the dataset at ``root`` into the folder ``out``; return its info.
 
     ``layout`` overrides detection; ``strict`` turns warnings into errors; ``force``
     replaces an existing ``out``; ``split_sets`` replaces the built-in split files of the
     layout; ``warn`` receives each warning line; ``progress`` shows a bar (default: when
-    stderr is a terminal).
+    stderr is a terminal); ``workers`` processes parse the VIA files (default: the CPU
+    count, up to 4, when the annotation files total more than 2 MB; else 1). The result
+    does not depend on ``workers``.
     """
     root_p = Path(root).resolve()
     rep = Reporter(strict, warn)
@@ -350,8 +337,9 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
     for w in data.warnings:
         rep.warn(w)
     b = _Builder(data, rep)
+    parsed = _parse_all(data.sequences, workers)
     for s in _progress(data.sequences, progress):
-        b.sequence(s)
+        b.sequence(s, parsed.get(s.sequence_id))
     sets = default_split_sets(data.layout) if split_sets is None else split_sets
     b.splits(sets)
     counts = {name: b.t.count(name) for name in TABLES}

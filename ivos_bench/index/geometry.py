@@ -46,7 +46,8 @@ def bbox_area(shape: Shape) -> tuple[float, float, float, float, float]:
     area = 0.0
     if k is ShapeKind.POLYGON and len(pts) >= 3:
         x, y = pts[:, 0], pts[:, 1]
-        area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+        cross = float(np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1]))
+        area = 0.5 * abs(cross + float(x[-1] * y[0] - x[0] * y[-1]))
     elif k is ShapeKind.EXTREME_RECT:
         area = float((x1 - x0) * (y1 - y0))
     return float(x0), float(y0), float(x1 - x0), float(y1 - y0), area

@@ -35,6 +35,13 @@ def test_rebuild_is_byte_identical_and_atomic(tmp_path: Path, make) -> None:  # 
     assert _files(tmp_path / "a") == _files(tmp_path / "b")
 
 
+def test_worker_processes_give_the_same_bytes(tmp_path: Path) -> None:
+    root = make_raw(tmp_path / "ds")
+    build_index(root, tmp_path / "a", workers=1)
+    build_index(root, tmp_path / "b", workers=2)
+    assert _files(tmp_path / "a") == _files(tmp_path / "b")
+
+
 def test_fingerprint_changes_with_content_not_location(tmp_path: Path) -> None:
     root = make_raw(tmp_path / "ds")
     fp0 = build_index(root, tmp_path / "i0").fingerprint

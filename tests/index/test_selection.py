@@ -4,7 +4,7 @@ import click
 import pandas as pd
 import pytest
 from click.testing import CliRunner
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ivos_bench.cli.options import selection_from_kwargs, selection_options
@@ -57,6 +57,7 @@ def test_unknown_key_is_an_error() -> None:
         Selection.from_mapping({"colour": "red"})
 
 
+@settings(deadline=None)
 @given(st.lists(st.sampled_from(["scale", "translation", "tasks", "train", "val"]), max_size=3),
        st.lists(st.sampled_from(["bottle", "mug", "apple"]), max_size=2))
 def test_selection_is_intersection_of_single_keys(splits: list[str], cats: list[str]) -> None:

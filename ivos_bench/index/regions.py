@@ -1,0 +1,108 @@
+"""One VIA annotation file -> rows of the regions and objects tables (a pure function of
+the file, so the build can run it in worker processes).
+
+Objects of a raw sequence: one per distinct (instance, role); regions with role ``human``
+and no instance form one ``human`` object. Ids 1..N in the order role (object,
+distractor, human, others), then instance name. A region names its frame by the VIA file
+name (matched to a frame file name, then to its stem) or, for VIA 3 video, by frame index.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ivos_bench.errors import IvosError
+from ivos_bench.layouts.base import category_of
+
+#: Order of roles when numbering objects: object first, then distractors, then humans.
+ROLE_ORDER = {"object": 0, "distractor": 1, "human": 2}
+REGION_COLUMNS = ("frame_index", "name", "region_index", "object_id", "shape_kind", "points_x",
+                  "points_y", "params", "bbox_x", "bbox_y", "bbox_w", "bbox_h", "area",
+                  "category", "instance", "role", "attributes")
+
+
+@dataclass
+class ParsedRegions:
+    """Region columns (:data:`REGION_COLUMNS`; points as float32 arrays), object rows
+    ``(object_id, instance, category, role, num_frames)``, annotated frames, warnings."""
+
+    columns: dict[str, list[Any]] = field(default_factory=dict)
+    objects: list[tuple[int, str | None, str | None, str, int]] = field(default_factory=list)
+    annotated: list[int] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegions:
+    """Read the VIA file ``path`` of a sequence whose frames are ``frame_files`` (names,
+    sorted); IvosError when a region names a frame that is not on disk."""
+    from ivos_bench.annotations import read_via
+    from ivos_bench.index.geometry import bbox_area
+
+    project = read_via(path, fps=fps)
+    by_name = {n: i for i, n in enumerate(frame_files)}
+    stems = [n.rsplit(".", 1)[0] for n in frame_files]
+    by_stem = {n: i for i, n in enumerate(stems)}
+    out = ParsedRegions(columns={c: [] for c in REGION_COLUMNS})
+    keys: dict[tuple[str | None, str], str | None] = {}
+    pending: list[tuple[int, Any, tuple[str | None, str]]] = []
+    missing: list[str] = []
+    for r in project.regions:
+        if r.frame is not None:
+            fi: int | None = r.frame if 0 <= r.frame < len(frame_files) else None
+        else:
+            base = r.file.replace("\\", "/").rsplit("/", 1)[-1]
+            fi = by_name.get(base)
+            if fi is None:
+                fi = by_stem.get(base.rsplit(".", 1)[0])
+        if fi is None:
+            missing.append(r.file if r.frame is None else f"{r.file} frame {r.frame}")
+            continue
+        role = r.role
+        if role is None:
+            out.warnings.append(f"{path}: frame {r.file}, region {r.index}: no role attribute; "
+                                "taken as role object")
+            role = "object"
+        elif role not in ROLE_ORDER:
+            out.warnings.append(f"{path}: frame {r.file}, region {r.index}: unknown role "
+                                f"{role!r} (object, distractor, human)")
+        inst = r.instance or None
+        key = (inst, role)
+        if keys.get(key) is None:
+            keys[key] = r.category or (category_of(inst) if inst else
+                                       "human" if role == "human" else None)
+        pending.append((fi, r, key))
+    if missing:
+        raise IvosError(f"annotates {len(missing)} frame(s) missing on disk in frames/, "
+                        f"first {missing[0]!r}", file=path, frame=missing[0])
+    order = sorted(keys, key=lambda k: (ROLE_ORDER.get(k[1], 3), k[1], k[0] or ""))
+    ids = {k: i + 1 for i, k in enumerate(order)}
+    frames_of: dict[int, set[int]] = {i: set() for i in ids.values()}
+    cols = out.columns
+    for fi, r, key in pending:
+        oid = ids[key]
+        frames_of[oid].add(fi)
+        x, y, bw, bh, area = bbox_area(r.shape)
+        pts = r.shape.points
+        for c, v in (("frame_index", fi), ("name", stems[fi]), ("region_index", r.index),
+                     ("object_id", oid), ("shape_kind", r.shape.kind.value),
+                     ("points_x", pts[:, 0].astype(np.float32)),
+                     ("points_y", pts[:, 1].astype(np.float32)),
+                     ("params", json.dumps(r.shape.params, sort_keys=True)), ("bbox_x", x),
+                     ("bbox_y", y), ("bbox_w", bw), ("bbox_h", bh), ("area", area),
+                     ("category", r.category), ("instance", r.instance or None),
+                     ("role", key[1]),
+                     ("attributes", json.dumps(r.attributes, sort_keys=True, default=str))):
+            cols[c].append(v)
+    out.objects = [(oid, key[0], keys[key], key[1], len(frames_of[oid]))
+                   for key, oid in ids.items()]
+    out.annotated = sorted(set().union(*frames_of.values())) if frames_of else []
+    return out
+
+
+def parse_regions_job(job: tuple[str, float, list[str]]) -> ParsedRegions:
+    """:func:`parse_regions` on one ``(path, fps, frame_files)`` tuple (for pool.map)."""
+    return parse_regions(*job)
