@@ -70,9 +70,16 @@ def expose(img: np.ndarray, illumination: str, rng: np.random.Generator) -> np.n
         fall = np.linspace(1.12, 0.85, w, dtype=np.float32)[None, :, None]
     else:
         fall = np.linspace(1.15, 0.8, h, dtype=np.float32)[:, None, None]
-    out = img * np.asarray(gain, np.float32) * fall
-    out += rng.normal(0, sigma, (h, w, 3)).astype(np.float32)
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+    out = img * (np.asarray(gain, np.float32) * fall)
+    # zero-mean triangular noise from two uniform bytes (std 255 / sqrt(6)): a fraction of
+    # the cost of Gaussian samples, and as good a sensor-noise model here
+    noise = rng.integers(0, 256, (h, w, 3), dtype=np.uint8).astype(np.float32)
+    noise -= rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
+    noise *= np.float32(sigma * np.sqrt(6.0) / 255.0)
+    out += noise
+    out += 0.5
+    np.clip(out, 0, 255, out=out)
+    return out.astype(np.uint8)
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 90) -> bytes:

@@ -73,9 +73,13 @@ def trace_mask(mask: np.ndarray, min_area: int = 1) -> list[np.ndarray]:
     rasterization is exactly ``mask``; one per 8-connected component of at least
     ``min_area`` pixels, holes bridged in."""
     mask = np.asarray(mask, dtype=bool)
-    if not mask.any():
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
         return []
-    up = np.repeat(np.repeat(mask.astype(np.uint8), 2, axis=0), 2, axis=1)
+    r0, c0 = int(rows[0]), int(cols[0])
+    crop = mask[r0:int(rows[-1]) + 1, c0:int(cols[-1]) + 1]
+    offset = np.array([c0, r0], dtype=np.float64)
+    up = np.repeat(np.repeat(crop.astype(np.uint8), 2, axis=0), 2, axis=1)
     contours, hierarchy = cv2.findContours(up, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
     if hierarchy is None:
         return []
@@ -96,7 +100,7 @@ def trace_mask(mask: np.ndarray, min_area: int = 1) -> list[np.ndarray]:
             if len(hole) >= 3:
                 outer = _bridge(outer, hole.astype(np.float64))
             child = hier[child][0]
-        polygons.append(outer.astype(np.float64))
+        polygons.append(outer + offset)
     return polygons
 
 

@@ -94,6 +94,14 @@ def object_entity(sil: Silhouette, look: Appearance, pose: Pose, role: str | Non
     return Entity(key or look.instance, parts, look.category, look.instance, role)
 
 
+def _bbox(poly: np.ndarray, h: int, w: int) -> tuple[int, int, int, int] | None:
+    """Rows/columns [r0, r1) x [c0, c1) that can hold pixels of ``poly``, or None."""
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    c0, r0 = max(int(np.floor(lo[0])), 0), max(int(np.floor(lo[1])), 0)
+    c1, r1 = min(int(np.ceil(hi[0])) + 1, w), min(int(np.ceil(hi[1])) + 1, h)
+    return None if c0 >= c1 or r0 >= r1 else (r0, r1, c0, c1)
+
+
 def compose(canvas: np.ndarray, entities: list[Entity]) -> list[np.ndarray]:
     """Draw ``entities`` back to front onto ``canvas`` (float32 H x W x 3, in place) and
     return each entity's visible bool mask (its pixels not covered by later entities)."""
@@ -102,17 +110,23 @@ def compose(canvas: np.ndarray, entities: list[Entity]) -> list[np.ndarray]:
     for ent in entities:
         full = np.zeros((h, w), dtype=bool)
         for part in ent.parts:
-            m = fill_polygons([part.polygon], h, w)
+            box = _bbox(part.polygon, h, w)
+            if box is None:
+                continue
+            r0, r1, c0, c1 = box
+            m = fill_polygons([part.polygon], h, w)[r0:r1, c0:c1]
             ys, xs = np.nonzero(m)
             if ys.size == 0:
                 continue
+            ys += r0
+            xs += c0
             pts = np.stack([xs + 0.5, ys + 0.5], axis=1)
             tc = apply(part.tex_from_img, pts)
             t = part.texture.shape[0]
             col = np.clip(np.rint(tc[:, 0]), 0, t - 1).astype(np.intp)
             row = np.clip(np.rint(tc[:, 1]), 0, t - 1).astype(np.intp)
             canvas[ys, xs] = part.texture[row, col].astype(np.float32) * part.gain
-            full |= m
+            full[r0:r1, c0:c1] |= m
         masks.append(full)
     covered = np.zeros((h, w), dtype=bool)
     visible: list[np.ndarray] = [covered] * len(entities)
