@@ -9,7 +9,6 @@ so the viewer never shows a stale mask on a frame that has none.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,8 +19,12 @@ import rerun as rr
 from ivos_bench.errors import IvosError
 from ivos_bench.viz.classes import ClassInfo
 
-#: Frames sent per ``send_columns`` call: bounds memory for long sequences.
-DEFAULT_BATCH = 32
+#: Most frames sent per ``send_columns`` call.
+DEFAULT_BATCH = 64
+#: A ``send_columns`` call is closed once its payload reaches this many bytes: rerun
+#: handles chunks of a few MB much faster than one of tens of MB (benchmarks/bench_viz.py:
+#: 480x640 uint16 maps log ~2-3x faster in batches of 3 than of 16), and memory stays bounded.
+BATCH_BYTES = 2 * 2**20
 
 
 def entity_path(*parts: str) -> str:
@@ -94,9 +97,21 @@ class SequenceTimeline:
                 rr.TimeColumn("time", duration=self.times_of(frames))]
 
 
+def _nbytes(item: Any) -> int:
+    return int(item.nbytes) if isinstance(item, np.ndarray) else len(item)
+
+
 def _batches(items: Iterable[Any], size: int) -> Iterable[list[Any]]:
-    it = iter(items)
-    while batch := list(itertools.islice(it, size)):
+    """Lists of at most ``size`` items and about :data:`BATCH_BYTES` bytes each."""
+    batch: list[Any] = []
+    total = 0
+    for item in items:
+        batch.append(item)
+        total += _nbytes(item)
+        if len(batch) >= size or total >= BATCH_BYTES:
+            yield batch
+            batch, total = [], 0
+    if batch:
         yield batch
 
 
@@ -131,12 +146,17 @@ def log_annotation_context(rec: rr.RecordingStream, entity: str,
 
 
 def log_images(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeline,
-               frames: Sequence[int] | np.ndarray, jpegs: Iterable[bytes],
-               *, batch: int = DEFAULT_BATCH) -> int:
-    """Log encoded JPEG frames (``rr.EncodedImage``, bytes kept as given). Returns the count."""
+               frames: Sequence[int] | np.ndarray, encoded: Iterable[bytes],
+               *, media_type: str = "image/jpeg", batch: int = DEFAULT_BATCH,
+               clear_gaps: bool = False) -> int:
+    """Log encoded images (``rr.EncodedImage``, bytes kept as given: JPEG frames, or 8-bit
+    grey PNG probabilities with ``media_type="image/png"``). Returns the count."""
     def make(chunk: list[bytes]) -> Any:
-        return rr.EncodedImage.columns(blob=chunk, media_type=["image/jpeg"] * len(chunk))
-    return _send_batched(rec, entity, timeline, frames, jpegs, make, batch)
+        return rr.EncodedImage.columns(blob=chunk, media_type=[media_type] * len(chunk))
+    n = _send_batched(rec, entity, timeline, frames, encoded, make, batch)
+    if clear_gaps:
+        _clear_gaps(rec, entity, timeline, np.asarray(frames, dtype=np.int64))
+    return n
 
 
 def _seg_columns(chunk: list[np.ndarray]) -> Any:

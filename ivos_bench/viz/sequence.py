@@ -75,6 +75,13 @@ def frame_jpeg(path: Path, rgb: np.ndarray | None = None) -> bytes:
     return bytes(buf.tobytes())
 
 
+def _read_bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read: {exc}", file=path) from exc
+
+
 def _timeline(frames: pd.DataFrame, fps: float | None) -> SequenceTimeline:
     idx = frames["frame_index"].to_numpy(np.int64)
     times = (frames["timestamp_s"].to_numpy(np.float64) if "timestamp_s" in frames.columns
@@ -132,8 +139,13 @@ def _apply_lut(lut: np.ndarray, labels: np.ndarray, where: str) -> np.ndarray:
         if labels.size and (labels.min() < 0 or labels.max() > 255):
             raise IvosError("label values must be within 0..255", file=where)
         labels = labels.astype(np.uint8)
-    return lut[labels]
+    return np.take(lut, labels)
 
+
+def _grey8_png(data: bytes) -> bool:
+    """Whether ``data`` is a PNG of 8-bit greyscale (IHDR bit depth 8, colour type 0)."""
+    return (data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+            and len(data) > 25 and data[24] == 8 and data[25] == 0)
 
 def _by_name(files: dict[str, Path], frame_of: dict[str, int]) -> tuple[list[int], list[Path]]:
     pairs = sorted((frame_of[n], p) for n, p in files.items() if n in frame_of)
@@ -165,7 +177,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
         def preds() -> Iterator[np.ndarray]:
             for f in pred_files:
                 v = read_png(f)
-                single = v.dtype == np.uint8 and bool(np.isin(np.unique(v), (0, 255)).all())
+                single = v.dtype == np.uint8 and not np.any((v != 0) & (v != 255))
                 yield _apply_lut(lut_single if single else lut_ids, v, str(f))
         log_segmentations(rec, p.prediction(run.name), timeline, pred_frames, preds(), batch=batch)
         layout.prediction = True
@@ -173,8 +185,13 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
         frames, pfiles = _by_name(files, frame_of)
         if frames:
             label = objects.label_of.get(oid, object_label(oid, None))
-            log_probabilities(rec, p.probability(run.name, label), timeline, frames,
-                              (read_png(f) for f in pfiles), batch=batch)
+            data = [_read_bytes(f) for f in pfiles]
+            if all(_grey8_png(d) for d in data):  # the documented format: log it as it is
+                log_images(rec, p.probability(run.name, label), timeline, frames, data,
+                           media_type="image/png", batch=batch, clear_gaps=True)
+            else:
+                log_probabilities(rec, p.probability(run.name, label), timeline, frames,
+                                  (read_png(f) for f in pfiles), batch=batch)
             layout.probabilities.append(label)
     for pset in run.pseudo_labels_of(sequence_id):
         frames, pfiles = _by_name(pset.files, frame_of)

@@ -36,12 +36,16 @@ class Rows:
 
     def values(self, component: str) -> list[Any]:
         """The non-null values of a component, ordered by frame (then time)."""
+        if component not in self.columns:
+            return []
         pairs = [(f if f is not None else -1, t if t is not None else -1, v)
                  for f, t, v in zip(self.frame, self.time_ns, self.columns[component],
                                     strict=True) if v is not None]
         return [v for _, _, v in sorted(pairs, key=lambda x: (x[0], x[1]))]
 
     def frames_with(self, component: str) -> list[int]:
+        if component not in self.columns:
+            return []
         return sorted(f for f, v in zip(self.frame, self.columns[component], strict=True)
                       if v is not None and f is not None)
 

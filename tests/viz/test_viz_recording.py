@@ -86,15 +86,20 @@ def test_polygons_are_labelled_outlines_of_their_frames(recorded: tuple) -> None
 
 
 def test_run_predictions_probabilities_pseudo_labels_and_scores(recorded: tuple) -> None:
-    _, ents, _, _ = recorded
+    world, ents, _, _ = recorded
     pred = ents[f"{K}/runs/{RUN}/prediction"]
     assert pred.frames_with("SegmentationImage:buffer") == [1, 2]
     assert pred.frames_with("Clear:is_recursive") == [3]
     p = _seg(pred.values("SegmentationImage:buffer")[0])
     assert set(np.unique(p).tolist()) == {0, C.instance_class_id("bottle3")}
     prob = ents[f"{K}/runs/{RUN}/probability/bottle3"]
-    assert prob.frames_with("Image:buffer") == [1, 2]
-    assert set(blob(prob.values("Image:buffer")[0])) == {0, 200}
+    assert prob.frames_with("EncodedImage:blob") == [1, 2]  # the 8-bit grey PNGs, as saved
+    png = blob(prob.values("EncodedImage:blob")[0])
+    assert png == (world.run_dir / "probabilities" / TASK / "1" / "000001.png").read_bytes()
+    assert prob.values("EncodedImage:media_type")[0] == ["image/png"]
+    assert set(np.unique(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED))
+               .tolist()) == {0, 200}
+    assert prob.frames_with("Clear:is_recursive") == [3]
     pl = ents[f"{T}/runs/{RUN}/pseudo_labels/bottle2"]
     assert pl.frames_with("SegmentationImage:buffer") == [0, 1]
     labels = _seg(pl.values("SegmentationImage:buffer")[0])
