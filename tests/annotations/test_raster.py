@@ -24,14 +24,13 @@ def reference_exact(points: list[tuple[Fraction, Fraction]], h: int, w: int) -> 
     n = len(points)
     for r in range(h):
         py = Fraction(2 * r + 1, 2)
+        # the crossings of this row's centre line (they do not depend on the column)
+        xs = [x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+              for (x0, y0), (x1, y1) in ((points[i], points[(i + 1) % n]) for i in range(n))
+              if (y0 <= py) != (y1 <= py)]
         for c in range(w):
             px = Fraction(2 * c + 1, 2)
-            inside = False
-            for i in range(n):
-                (x0, y0), (x1, y1) = points[i], points[(i + 1) % n]
-                if (y0 <= py) != (y1 <= py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
-                    inside = not inside
-            out[r, c] = inside
+            out[r, c] = sum(px < x for x in xs) % 2 == 1
     return out
 
 
