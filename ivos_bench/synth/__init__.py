@@ -1,6 +1,6 @@
 """The synthetic IVOS world: teaching videos, manipulation tasks (human and KUKA robot)
 and DAVIS-style training videos, written in the real on-disk layouts with exact ground
-truth (docs/data-layout.md, docs/synth.md).
+truth (docs/data-layout.md; contract in docs/ARCHITECTURE.md).
 
 Public API: :func:`generate`, :data:`PRESETS` / :class:`Preset`, and for in-memory use
 ``ivos_bench.synth.scenes.render_teaching/render_task/render_davis``.
