@@ -77,14 +77,14 @@ class _Report:
 # ---------------------------------------------------------------- geometry checks
 
 
-def _segments_intersect(p: np.ndarray) -> tuple[int, int] | None:
-    """First pair (i, j) of non-adjacent polygon edges that touch or cross, else None.
-    Edge i runs from vertex i to vertex i+1 (closing edge included)."""
+def _segments_intersect(p: np.ndarray) -> tuple[str, int, int] | None:
+    """The first pair of non-adjacent polygon edges that meet: ``("cross", i, j)`` when two
+    edges properly cross, else ``("touch", i, j)`` when edges only touch (a vertex on
+    another edge, or collinear overlap), else None. Edge i runs from vertex i to i+1."""
     n = len(p)
     if n < 4:
         return None
     a, b = p, np.roll(p, -1, axis=0)
-    d = b - a
 
     def orient(o: np.ndarray, u: np.ndarray, q: np.ndarray) -> np.ndarray:
         # sign of cross((u - o), (q - o)), pairwise over edges i (o, u) and points q
@@ -93,21 +93,25 @@ def _segments_intersect(p: np.ndarray) -> tuple[int, int] | None:
 
     o1 = orient(a, b, a)  # edge i vs start of edge j
     o2 = orient(a, b, b)  # edge i vs end of edge j
-    cross = (o1 * o2 <= 0) & (o1.T * o2.T <= 0)
-    # collinear pairs: only an overlap of their extents counts
-    col = (o1 == 0) & (o2 == 0)
-    if col.any():
-        lo_i, hi_i = np.minimum(a, b), np.maximum(a, b)
-        overlap = np.all((lo_i[:, None, :] <= hi_i[None, :, :])
-                         & (lo_i[None, :, :] <= hi_i[:, None, :]), axis=2)
-        cross = np.where(col, overlap, cross)
     idx = np.arange(n)
-    adjacent = (np.abs(idx[:, None] - idx[None, :]) <= 1) \
-        | (np.abs(idx[:, None] - idx[None, :]) == n - 1)
-    cross &= ~adjacent
-    cross &= (np.abs(d).sum(axis=1) > 0)[:, None]
-    hits = np.argwhere(np.triu(cross, 1))
-    return (int(hits[0, 0]), int(hits[0, 1])) if len(hits) else None
+    gap = np.abs(idx[:, None] - idx[None, :])
+    valid = np.triu((gap > 1) & (gap != n - 1), 1)
+    proper = (o1 * o2 < 0) & (o1.T * o2.T < 0) & valid
+    if proper.any():
+        i, j = np.argwhere(proper)[0]
+        return ("cross", int(i), int(j))
+    touch = (o1 * o2 <= 0) & (o1.T * o2.T <= 0)
+    col = (o1 == 0) & (o2 == 0)
+    if col.any():  # collinear pairs meet only where their extents overlap
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        overlap = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]),
+                         axis=2)
+        touch = np.where(col, overlap, touch)
+    touch &= valid
+    if touch.any():
+        i, j = np.argwhere(touch)[0]
+        return ("touch", int(i), int(j))
+    return None
 
 
 def _check_region(rep: _Report, file: str, frame: str, r: Region,
@@ -134,8 +138,12 @@ def _check_region(rep: _Report, file: str, frame: str, r: Region,
             if collinear:
                 err("zero-area", "polygon has zero area (its vertices are collinear)")
             elif (hit := _segments_intersect(clean)) is not None:
-                err("self-intersection",
-                    f"polygon edges {hit[0]} and {hit[1]} intersect (self-intersecting)")
+                if hit[0] == "cross":
+                    err("self-intersection", f"polygon edges {hit[1]} and {hit[2]} cross "
+                        "(self-intersecting)")
+                else:
+                    warn("self-touching", f"polygon edges {hit[1]} and {hit[2]} touch "
+                         "(the outline meets itself)")
             if len(clean) < len(pts):
                 warn("repeated-vertex", f"polygon repeats {len(pts) - len(clean)} consecutive "
                      "vertices")

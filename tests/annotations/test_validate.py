@@ -185,3 +185,12 @@ def test_empty_polygon_on_a_known_size_frame_is_reported_not_crashed(tmp_path):
         _poly([], [])]})))
     (p,) = validate_path(tmp_path)
     assert (p.code, p.frame, p.region) == ("few-vertices", "000000.png", 0)
+
+
+def test_touching_outline_is_a_warning_crossing_an_error(tmp_path):
+    pinch = [0, 4, 2, 4, 0, 2], [0, 0, 2, 4, 4, 2]  # two triangles meeting at (2, 2)
+    spike = [0, 8, 8, 4, 4.5, 4, 0], [0, 0, 8, 8, 4, 8, 8]  # goes out and back the same way
+    path = tmp_path / "t.json"
+    path.write_text(json.dumps(_via2({"a.png": [_poly(*pinch), _poly(*spike)]})))
+    got = {(p.region, p.severity, p.code) for p in validate_path(path)}
+    assert got == {(0, "warning", "self-touching"), (1, "warning", "self-touching")}
