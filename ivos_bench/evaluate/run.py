@@ -165,10 +165,10 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                         f"({sel.describe()})")
     missing = _missing(results, jobs)
     if missing and not allow_missing:
-        shown = "\n  ".join(missing[:20])
-        more = f"\n  ... and {len(missing) - 20} more" if len(missing) > 20 else ""
-        raise IvosError(f"{len(missing)} prediction(s) missing (use --allow-missing to score "
-                        f"them as empty):\n  {shown}{more}", file=results)
+        shown = ", ".join(missing[:10])
+        more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
+        raise IvosError(f"{len(missing)} prediction(s) missing: {shown}{more} (use "
+                        "--allow-missing to score them as empty)", file=results)
     init = (idx, str(results), allow_missing, bound_th)
     parts: list[pd.DataFrame] = []
     with _progress(len(jobs), progress) as bar:
@@ -186,6 +186,7 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                 for part in pool.map(_run_job, jobs, chunksize=1):
                     parts.append(part)
                     bar.update(1)
+    _worker.clear()
     scores = sort_scores(pd.concat(parts, ignore_index=True))
     return EvaluationResult(scores, protocol=protocol, frame_rule=FRAME_RULES[protocol],
                             selection=sel.describe(), results_dir=str(results),

@@ -121,6 +121,8 @@ def test_size_mismatch_and_colour_png_name_the_file(world: tuple[FakeIndex, Path
     _palette_png(results / "cows" / "00002.png", np.zeros((10, 10), np.uint8))
     with pytest.raises(IvosError, match=r"cows/00002\.png.*10x10"):
         evaluate_results(idx, results, "semi-supervised")
+    with pytest.raises(IvosError, match=r"cows/00002\.png.*10x10"):  # raised in a worker
+        evaluate_results(idx, results, "semi-supervised", workers=2)
     Image.new("RGB", (32, 24)).save(results / "cows" / "00002.png")
     with pytest.raises(IvosError, match=r"cows/00002\.png.*RGB"):
         evaluate_results(idx, results, "semi-supervised")
