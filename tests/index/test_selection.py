@@ -87,3 +87,17 @@ def test_cli_options_repeat_and_comma() -> None:
     assert seen[0].split == ("scale", "rotation", "tasks")
     assert seen[0].instance == ("bottle2",)
     assert seen[0].describe() == "split=scale,rotation,tasks instance=bottle2"
+
+
+@settings(deadline=None)
+@given(st.dictionaries(st.sampled_from(["setting", "transformation", "category", "actor"]),
+                       st.lists(st.sampled_from(["teaching", "task", "scale", "translation",
+                                                 "bottle", "mug", "robot"]),
+                                min_size=1, max_size=3), max_size=3))
+def test_split_rules_select_like_the_selection_language(rule: dict[str, list[str]]) -> None:
+    from ivos_bench.index.splits import SplitSet, assign
+
+    rows = [{str(k): v for k, v in r.items()} for r in SEQS.to_dict("records")]
+    ss = SplitSet("mine", 1, {"s": [{k: tuple(v) for k, v in rule.items()}]})
+    by_rule = {sid for _, _, sid in assign(rows, [ss])}
+    assert by_rule == set(ids(Selection.from_mapping(rule)))

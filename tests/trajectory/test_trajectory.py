@@ -111,3 +111,33 @@ def test_c2_continuity_and_zero_end_velocity(gaps: list[float], seed: int) -> No
         for d in range(3):
             scale = 1 + np.abs(left[d]).max()
             np.testing.assert_allclose(left[d], right[d], atol=1e-4 * scale)
+
+
+finite = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.001, 5.0), st.lists(finite, min_size=7, max_size=7)),
+                min_size=2, max_size=12),
+       st.data())
+def test_waypoint_parser_round_trip_and_located_duplicates(
+        rows: list[tuple[float, list[float]]], data: st.DataObject) -> None:
+    import tempfile
+
+    t = np.cumsum([g for g, _ in rows])
+    q = np.array([r for _, r in rows])
+    lines = [HEADER] + [",".join(repr(float(v)) for v in (ti, *qi))
+                        for ti, qi in zip(t, q, strict=True)]
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "w.csv"
+        p.write_text("\n".join(lines) + "\n")
+        wp = read_waypoints(p, [[-3.0, 3.0]] * 7)
+        np.testing.assert_array_equal(wp.t, t)
+        np.testing.assert_array_equal(wp.q, q)
+        k = data.draw(st.integers(1, len(rows) - 1))  # row k repeats row k-1's stamp
+        bad = list(lines)
+        bad[k + 1] = ",".join([repr(float(t[k - 1])), *bad[k + 1].split(",")[1:]])
+        p.write_text("\n".join(bad) + "\n")
+        with pytest.raises(IvosError, match="duplicate time stamp") as err:
+            read_waypoints(p)
+        assert err.value.location is not None and err.value.location.line == k + 2
