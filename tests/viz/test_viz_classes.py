@@ -71,9 +71,13 @@ def test_class_table_is_sorted_unique_and_order_free(instances: list[str],
 
 
 def test_ids_do_not_depend_on_the_process_hash_seed() -> None:
-    code = ("from ivos_bench.viz.classes import instance_class_id as i, instance_color as c;"
-            "print(i('widget7'), i('zz'), c('widget7'))")
+    # load classes.py alone (the package would import rerun: slow in a subprocess)
+    code = ("import importlib.util as u; s = u.spec_from_file_location('c', "
+            f"{C.__file__!r}); m = u.module_from_spec(s); import sys; sys.modules['c'] = m; "
+            "s.loader.exec_module(m); "
+            "print(m.instance_class_id('widget7'), m.instance_class_id('zz'), "
+            "m.instance_color('widget7'), m.category_class_id('thing'))")
     outs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                            env={"PYTHONHASHSEED": seed}, check=True).stdout
             for seed in ("1", "2")}
-    assert len(outs) == 1
+    assert len(outs) == 1 and len(next(iter(outs)).split()) == 6

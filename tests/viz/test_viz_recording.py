@@ -97,8 +97,8 @@ def test_run_predictions_probabilities_pseudo_labels_and_scores(recorded: tuple)
     png = blob(prob.values("EncodedImage:blob")[0])
     assert png == (world.run_dir / "probabilities" / TASK / "1" / "000001.png").read_bytes()
     assert prob.values("EncodedImage:media_type")[0] == ["image/png"]
-    assert set(np.unique(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED))
-               .tolist()) == {0, 200}
+    decoded = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED)
+    assert decoded is not None and set(np.unique(decoded).tolist()) == {0, 200}
     assert prob.frames_with("Clear:is_recursive") == [3]
     pl = ents[f"{T}/runs/{RUN}/pseudo_labels/bottle2"]
     assert pl.frames_with("SegmentationImage:buffer") == [0, 1]
