@@ -20,7 +20,9 @@ import tempfile
 import threading
 import time
 import traceback
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -102,9 +104,31 @@ def unit_seed(run_seed: int, unit_id: str) -> int:
     return int.from_bytes(digest[:4], "little") & 0x7FFFFFFF
 
 
-def quantize(out: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
-    """A segmenter's (H, W) output as ``round(255 * p)`` (masks -> 0/255); raises
-    :class:`OutputError` on a wrong shape, dtype, NaN or out-of-range value."""
+class Output:
+    """A validated segmenter output: ``fg`` the foreground (p >= 0.5), :meth:`q` the
+    quantised probability ``round(255 * p)`` (masks: 0/255), consistent with ``fg``
+    (``q >= 128`` exactly where ``fg``)."""
+
+    __slots__ = ("arr", "fg", "kind")
+
+    def __init__(self, arr: NDArray[Any], fg: NDArray[np.bool_], kind: str) -> None:
+        self.arr, self.fg, self.kind = arr, fg, kind
+
+    def q(self) -> NDArray[np.uint8]:
+        if self.kind != "f":
+            return self.fg.view(np.uint8) * np.uint8(255)
+        scaled = self.arr.astype(np.float64) * 255.0
+        np.clip(scaled, 0, 255, out=scaled)
+        q = np.rint(scaled).astype(np.uint8)
+        # float rounding may put p a hair below 0.5 at q = 128 (or the reverse): fg rules
+        q[self.fg & (q < FOREGROUND_Q)] = FOREGROUND_Q
+        q[~self.fg & (q >= FOREGROUND_Q)] = FOREGROUND_Q - 1
+        return q
+
+
+def validate(out: Any, shape: tuple[int, int]) -> Output:
+    """Check a segmenter's (H, W) output; raises :class:`OutputError` on a wrong shape,
+    dtype, NaN/inf or out-of-range value (docs/plugins.md)."""
     try:
         arr = np.asarray(out)
     except Exception as exc:  # e.g. a tensor that needs .detach()
@@ -112,15 +136,14 @@ def quantize(out: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
     if arr.shape != shape:
         raise OutputError(f"output has shape {arr.shape}, expected {shape} (H, W)")
     kind = arr.dtype.kind
-    if kind == "b":
-        return arr.view(np.uint8) * np.uint8(255)
+    if kind == "b":  # copied: the segmenter may reuse its buffer for the next frame
+        return Output(arr, arr.copy(), "b")
     if kind in "iu":
-        hi = int(arr.max()) if arr.size else 0
         lo = int(arr.min()) if arr.size else 0
-        if lo >= 0 and hi <= 1:
-            return arr.astype(np.uint8) * np.uint8(255)
-        if arr.dtype == np.uint8 and not np.any((arr != 0) & (arr != 255)):
-            return arr.copy()
+        hi = int(arr.max()) if arr.size else 0
+        if lo >= 0 and (hi <= 1 or (arr.dtype == np.uint8 and
+                                     not np.any((arr != 0) & (arr != 255)))):
+            return Output(arr, arr != 0, "b")
         raise OutputError(f"integer output must be a mask of 0/1 or 0/255, got values in "
                           f"[{lo}, {hi}]")
     if kind == "f":
@@ -130,11 +153,14 @@ def quantize(out: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
             raise OutputError("output contains NaN or infinite values")
         if lo_f < -1e-6 or hi_f > 1 + 1e-6:
             raise OutputError(f"probability output outside [0, 1] (min {lo_f:g}, max {hi_f:g})")
-        scaled = arr.astype(np.float32, copy=False) * np.float32(255.0)
-        np.clip(scaled, 0, 255, out=scaled)
-        return np.rint(scaled).astype(np.uint8)
+        return Output(arr, arr >= 0.5, "f")
     raise OutputError(f"output has dtype {arr.dtype}; expected float probabilities or a "
                       "bool/integer mask")
+
+
+def quantize(out: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
+    """``validate(out, shape).q()``: the output as ``round(255 * p)``."""
+    return validate(out, shape).q()
 
 
 # One open index per worker process (Dask worker threads share it).
@@ -163,6 +189,17 @@ def _seed_everything(seed: int) -> None:
     torch = sys.modules.get("torch")
     if torch is not None:
         torch.manual_seed(seed)
+
+
+def _warm(idx: Any) -> None:
+    """Load the index's tables before helper threads share it (their caches fill lazily)."""
+    table = getattr(idx, "table", None)
+    if callable(table):
+        for name in ("sequences", "frames", "objects", "masks", "regions"):
+            try:
+                table(name)
+            except Exception:  # a table this index does not have
+                continue
 
 
 def _names(idx: Any, sequence_id: str) -> dict[int, str]:
@@ -195,28 +232,53 @@ class _Clock:
         self.per_frame: list[float] = []
 
 
+_PREFETCH = 2  # frames read ahead of the segmenter
+_IN_FLIGHT = 8  # scored frames waiting for encoding/scoring at most
+
+
+def _prefetched(idx: Any, sequence_id: str, feed: list[int], pool: ThreadPoolExecutor,
+                load_time: list[float]) -> Iterator[np.ndarray]:
+    """The images of ``feed`` in order, read ``_PREFETCH`` ahead on ``pool``; the time
+    spent waiting for them is added to ``load_time[0]``."""
+    ahead: deque[Future[np.ndarray]] = deque()
+    nxt = 0
+    while nxt < len(feed) and len(ahead) < _PREFETCH:
+        ahead.append(pool.submit(idx.image, sequence_id, feed[nxt]))
+        nxt += 1
+    try:
+        while ahead:
+            t0 = time.perf_counter()
+            image = ahead.popleft().result()
+            load_time[0] += time.perf_counter() - t0
+            if nxt < len(feed):
+                ahead.append(pool.submit(idx.image, sequence_id, feed[nxt]))
+                nxt += 1
+            yield image
+    finally:
+        for f in ahead:
+            f.cancel()
+
+
 def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
-                  clock: _Clock) -> Iterator[tuple[int, tuple[int, int], Any]]:
+                  clock: _Clock, pool: ThreadPoolExecutor
+                  ) -> Iterator[tuple[int, tuple[int, int], Any]]:
     """Yield (frame_index, (H, W), output) for every frame of ``feed``, timing only the
-    segmenter."""
+    segmenter (frames are read ahead on ``pool``)."""
     seg.begin_sequence(sequence_id, list(feed))
+    load_time = [0.0]
     if not seg.uses_video_context():
-        for i in feed:
-            image = idx.image(sequence_id, i)
+        for i, image in zip(feed, _prefetched(idx, sequence_id, feed, pool, load_time),
+                            strict=True):
             t0 = time.perf_counter()
             out = seg.segment(image)
             clock.per_frame.append(time.perf_counter() - t0)
             yield i, image.shape[:2], out
         return
-    load_time = [0.0]
     shapes: list[tuple[int, int]] = []
 
     def frames() -> Iterator[np.ndarray]:
-        for i in feed:
-            t0 = time.perf_counter()
-            image = idx.image(sequence_id, i)
+        for image in _prefetched(idx, sequence_id, feed, pool, load_time):
             shapes.append(image.shape[:2])
-            load_time[0] += time.perf_counter() - t0
             yield image
 
     produced = 0
@@ -237,6 +299,65 @@ def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
         raise OutputError(f"segment_video yielded {produced} results for {len(feed)} frames")
 
 
+class _Post:
+    """Encodes and scores the scored frames on a helper thread, in submission order, so
+    that the segmenter does not wait for it; at most ``_IN_FLIGHT`` frames are pending."""
+
+    def __init__(self, idx: Any, task: UnitTask, result: UnitResult,
+                 on_frame: Callable[[int], None] | None) -> None:
+        self.idx, self.task, self.result, self.on_frame = idx, task, result, on_frame
+        self.pool = ThreadPoolExecutor(1, thread_name_prefix="ivos-post")
+        self.pending: deque[Future[None]] = deque()
+        self.chunk: dict[int, NDArray[Any]] = {}
+
+    def _submit(self, fn: Callable[..., None], *args: Any) -> None:
+        while len(self.pending) >= _IN_FLIGHT:
+            self.pending.popleft().result()
+        self.pending.append(self.pool.submit(fn, *args))
+
+    def frame(self, ev: Any, i: int, name: str, out: Output, label: int, merge: bool) -> None:
+        # q now: out.arr may be the segmenter's buffer, reused for its next frame
+        q = out.q() if merge or self.task.save_probabilities else None
+        self._submit(self._frame, ev, i, name, out.fg, q, label, merge)
+
+    def end_evaluation(self, ev: Any) -> None:
+        self._submit(self._flush, ev)
+
+    def _frame(self, ev: Any, i: int, name: str, fg: NDArray[np.bool_],
+               q: NDArray[np.uint8] | None, label: int, merge: bool) -> None:
+        seq, task = ev.sequence_id, self.task
+        labels = fg.view(np.uint8) if label == 1 else fg.view(np.uint8) * np.uint8(label)
+        if merge:
+            assert q is not None
+            self.result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
+                                      encode_grey_png(q)))
+        else:
+            self.result.files.append((f"predictions/{seq}/{name}.png", encode_label_png(labels)))
+        if q is not None and task.save_probabilities:
+            self.result.files.append((f"probabilities/{seq}/{label}/{name}.png",
+                                      encode_grey_png(q)))
+        # one scored object: the boolean map (no id check needed); else the label map
+        self.chunk[i] = fg if len(ev.object_ids) == 1 else labels
+        if len(self.chunk) >= _SCORE_CHUNK:
+            self._flush(ev)
+        self.result.frames += 1
+        if self.on_frame is not None:
+            self.on_frame(1)
+
+    def _flush(self, ev: Any) -> None:
+        if self.chunk:
+            self.result.scores.append(_score(self.idx, ev, self.chunk))
+            self.chunk = {}
+
+    def finish(self) -> None:
+        """Wait for everything; re-raises the first error of the helper thread."""
+        try:
+            while self.pending:
+                self.pending.popleft().result()
+        finally:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
 def execute_unit(task: UnitTask, idx: Any = None,
                  on_frame: Callable[[int], None] | None = None) -> UnitResult:
     """Run ``task``; ``idx`` (an open index) saves opening ``task.index_path``;
@@ -251,9 +372,13 @@ def execute_unit(task: UnitTask, idx: Any = None,
     work_dir = tempfile.mkdtemp(prefix="ivos-unit-")
     teach_s = 0.0
     clock = _Clock()
+    reader = ThreadPoolExecutor(1, thread_name_prefix="ivos-read")
+    post: _Post | None = None
     try:
         if idx is None:
             idx = open_index_cached(task.index_path)
+        _warm(idx)
+        post = _Post(idx, task, result, on_frame)
         resolved = resolve(task.spec, source_text=task.source_text)
         cls = resolved.cls
         config = build_config(cls.Config, task.params, cls.name or task.spec)
@@ -309,32 +434,13 @@ def execute_unit(task: UnitTask, idx: Any = None,
             else:
                 feed = scored
             merge = seq in task.merge_sequences
-            chunk: dict[int, NDArray[np.uint8]] = {}
-            for i, shape, out in _run_sequence(seg, idx, seq, feed, clock):
+            for i, shape, out in _run_sequence(seg, idx, seq, feed, clock, reader):
                 if i not in wanted:
                     continue
                 where["frame_index"] = i
-                q = quantize(out, shape)
-                labels = (q >= FOREGROUND_Q).view(np.uint8) * np.uint8(label)
-                name = names[i]
-                if merge:
-                    result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
-                                         encode_grey_png(q)))
-                else:
-                    result.files.append((f"predictions/{seq}/{name}.png",
-                                         encode_label_png(labels)))
-                if task.save_probabilities:
-                    result.files.append((f"probabilities/{seq}/{label}/{name}.png",
-                                         encode_grey_png(q)))
-                chunk[i] = labels
-                if len(chunk) >= _SCORE_CHUNK:
-                    result.scores.append(_score(idx, ev, chunk))
-                    chunk = {}
-                result.frames += 1
-                if on_frame is not None:
-                    on_frame(1)
-            if chunk:
-                result.scores.append(_score(idx, ev, chunk))
+                post.frame(ev, i, names[i], validate(out, shape), label, merge)
+            post.end_evaluation(ev)
+        post.finish()
     except Exception as exc:
         result.status = "failed"
         message = str(exc)
@@ -346,6 +452,9 @@ def execute_unit(task: UnitTask, idx: Any = None,
         result.files = []
         result.scores = []
     finally:
+        reader.shutdown(wait=True, cancel_futures=True)
+        if post is not None:
+            post.pool.shutdown(wait=True, cancel_futures=True)
         shutil.rmtree(work_dir, ignore_errors=True)
     wall = time.perf_counter() - t_start
     seg_s = float(sum(clock.per_frame))

@@ -70,7 +70,9 @@ def test_merge_rule_and_scores_before_merge(release_index: Path, tmp_path: Path,
     merged = read_label_png(tmp_path / "run" / "predictions" / TASK / "00000.png")
     assert (merged == expected).all()
     prob = read_label_png(tmp_path / "run" / "probabilities" / TASK / "2" / "00000.png")
-    assert (prob == round(255 * float(levels["mug1"]))).all()
+    # ByInstance returns float32: q = round(255 p) of the float32 value, in float64
+    expected_q = np.rint(255 * np.float64(np.float32(levels["mug1"])))
+    assert (prob == expected_q).all()
     # each instance is scored on its own prediction, whatever the merge kept
     bottle = result.scores[(result.scores["sequence_id"] == TASK)
                            & (result.scores["object_id"] == 1)]
