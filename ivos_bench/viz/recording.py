@@ -107,6 +107,9 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600; a saved file is for sharing
     try:
         rec.save(tmp)
         log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)

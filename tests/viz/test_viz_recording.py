@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,9 @@ def recorded(world: World, tmp_path: Path) -> tuple[World, dict, list, list]:
     out = write_recording(world.index, tmp_path / "out" / "all.rrd", None, [world.run_dir])
     assert out == tmp_path / "out" / "all.rrd"
     assert [p.name for p in out.parent.iterdir()] == ["all.rrd"]  # no temp file left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
     ents, recs, bps = read_rrd(out)
     return world, ents, recs, bps
 
