@@ -75,15 +75,26 @@ def plain(gt: np.ndarray, pred: np.ndarray) -> tuple[float, float]:
 
 
 def _per_call(fn: Callable[[np.ndarray, np.ndarray], tuple[float, float]],
-              data: list[tuple[str, np.ndarray, np.ndarray]], repeat: int) -> float:
-    """Median over ``repeat`` rounds of the mean seconds per object-frame."""
-    rounds = []
+              data: list[tuple[str, np.ndarray, np.ndarray]]) -> float:
+    """Mean seconds per object-frame of one pass over ``data``."""
+    t0 = time.perf_counter()
+    for _, g, p in data:
+        fn(g, p)
+    return (time.perf_counter() - t0) / len(data)
+
+
+def _paired(data: list[tuple[str, np.ndarray, np.ndarray]], repeat: int
+            ) -> tuple[float, float, float]:
+    """(ours, official-style, median ratio): the two alternate round by round, so that a
+    load change on the shared machine hits both alike."""
+    ours_t, off_t, ratios = [], [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _, g, p in data:
-            fn(g, p)
-        rounds.append((time.perf_counter() - t0) / len(data))
-    return statistics.median(rounds)
+        a = _per_call(ours, data)
+        b = _per_call(official_style, data)
+        ours_t.append(a)
+        off_t.append(b)
+        ratios.append(b / a)
+    return statistics.median(ours_t), statistics.median(off_t), statistics.median(ratios)
 
 
 def main() -> None:
@@ -100,21 +111,21 @@ def main() -> None:
     for name, g, p in data[: args.plain_frames]:
         a, c = ours(g, p), plain(g, p)
         assert abs(a[0] - c[0]) < 1e-12 and abs(a[1] - c[1]) < 1e-12, name
-    t_ours = _per_call(ours, data, args.repeat)
-    t_off = _per_call(official_style, data, args.repeat)
-    t_plain = _per_call(plain, data[: args.plain_frames], 1)
+    t_ours, t_off, ratio = _paired(data, args.repeat)
+    t_plain = _per_call(plain, data[: args.plain_frames])
+    t_ours_plain = _per_call(ours, data[: args.plain_frames])
     print(f"object-frames: {len(data)} (small/medium/large objects at {H}x{W}), "
-          f"{args.repeat} rounds, cv2 threads 1")
+          f"{args.repeat} alternating rounds, cv2 threads 1")
     print("| implementation | ms per object-frame (J + F) | ours is faster by |")
     print("|---|---|---|")
-    print(f"| plain reference (tests, loops) | {t_plain * 1e3:.1f} | {t_plain / t_ours:.0f}x |")
-    print(f"| official-style, full image | {t_off * 1e3:.2f} | {t_off / t_ours:.1f}x |")
+    print(f"| plain reference (tests, loops; {args.plain_frames} small objects) | "
+          f"{t_plain * 1e3:.0f} | {t_plain / t_ours_plain:.0f}x |")
+    print(f"| official-style, full image | {t_off * 1e3:.2f} | {ratio:.1f}x (median ratio) |")
     print(f"| ivos_bench.metrics.score_masks | {t_ours * 1e3:.2f} | 1.0x |")
     for size in ("small", "medium", "large"):
         sub = [c for c in data if c[0].startswith(size)]
-        a, b = _per_call(ours, sub, args.repeat), _per_call(official_style, sub, args.repeat)
-        print(f"| {size}: official-style / ours | {b * 1e3:.2f} / {a * 1e3:.2f} | {b / a:.1f}x |")
-
+        a, b, r = _paired(sub, args.repeat)
+        print(f"| {size}: official-style / ours | {b * 1e3:.2f} / {a * 1e3:.2f} | {r:.1f}x |")
 
 if __name__ == "__main__":
     main()
