@@ -294,7 +294,7 @@ def _progress(items: list[SequenceSource], enabled: bool | None) -> Any:
     return tqdm(items, desc="index", unit="seq", disable=disable, file=sys.stderr)
 
 
-PARALLEL_BYTES = 2 << 20
+PARALLEL_BYTES = 32 << 20
 
 
 def _parse_all(seqs: list[SequenceSource], workers: int | None) -> dict[str, ParsedRegions]:
@@ -328,7 +328,7 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
     replaces an existing ``out``; ``split_sets`` replaces the built-in split files of the
     layout; ``warn`` receives each warning line; ``progress`` shows a bar (default: when
     stderr is a terminal); ``workers`` processes parse the VIA files (default: the CPU
-    count, up to 4, when the annotation files total more than 2 MB; else 1). The result
+    count, up to 4, when the annotation files total more than 32 MB; else 1). The result
     does not depend on ``workers``.
     """
     root_p = Path(root).resolve()
