@@ -43,6 +43,9 @@ def prediction_labels(pred: NDArray[np.generic], object_ids: Sequence[int],
                             f"{len(object_ids)} objects are scored", file=source, frame=frame)
         return np.where(arr, np.uint8(object_ids[0]), np.uint8(0))
     allowed = set(int(i) for i in (object_ids if allowed_ids is None else allowed_ids))
+    if arr.size and np.issubdtype(arr.dtype, np.signedinteger) and int(arr.min()) < 0:
+        raise IvosError(f"prediction has negative values (min {int(arr.min())}); object ids "
+                        "are 0 (background) or positive", file=source, frame=frame)
     top = int(arr.max()) if arr.size else 0
     if top == 0 or all(i in allowed for i in range(1, top + 1)):
         return arr  # fast path: every value up to the maximum is a known id

@@ -68,6 +68,8 @@ def test_unknown_id_names_the_file() -> None:
 def test_bad_shapes_and_dtypes_are_errors() -> None:
     with pytest.raises(IvosError, match="single-channel"):
         prediction_labels(np.zeros((4, 4, 3), np.uint8), [1], source="a.png")
+    with pytest.raises(IvosError, match="negative"):
+        prediction_labels(np.full((4, 4), -1, np.int32), [1], source="a.png")
     with pytest.raises(IvosError, match="integer"):
         prediction_labels(np.zeros((4, 4), np.float32), [1], source="a.png")
     with pytest.raises(IvosError, match=r"a\.png.*5x4"):
