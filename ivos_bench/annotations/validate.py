@@ -78,39 +78,47 @@ class _Report:
 
 
 def _segments_intersect(p: np.ndarray) -> tuple[str, int, int] | None:
-    """The first pair of non-adjacent polygon edges that meet: ``("cross", i, j)`` when two
-    edges properly cross, else ``("touch", i, j)`` when edges only touch (a vertex on
-    another edge, or collinear overlap), else None. Edge i runs from vertex i to i+1."""
+    """The first pair (i < j) of non-adjacent polygon edges that meet: ``("cross", i, j)``
+    when two edges properly cross, else ``("touch", i, j)`` when edges only touch (a vertex
+    on another edge, or collinear overlap), else None. Edge i runs from vertex i to i+1.
+
+    Candidate pairs come from a sweep over the edges' x extents (then y extents), so the
+    cost is O(n log n + pairs whose boxes overlap), not O(n^2)."""
     n = len(p)
     if n < 4:
         return None
     a, b = p, np.roll(p, -1, axis=0)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(lo[:, 0], kind="stable")
+    xmin_sorted = lo[order, 0]
+    start = np.arange(1, n + 1)
+    end = np.searchsorted(xmin_sorted, hi[order, 0], side="right")
+    counts = np.maximum(end - start, 0)
+    total = int(counts.sum())
+    if total == 0:
+        return None
+    pos_i = np.repeat(np.arange(n), counts)
+    offsets = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    ei, ej = order[pos_i], order[start[pos_i] + offsets]
+    gap = np.abs(ei - ej)
+    keep = (gap > 1) & (gap != n - 1) \
+        & (lo[ei, 1] <= hi[ej, 1]) & (lo[ej, 1] <= hi[ei, 1])
+    ei, ej = np.minimum(ei[keep], ej[keep]), np.maximum(ei[keep], ej[keep])
+    if ei.size == 0:
+        return None
 
-    def orient(o: np.ndarray, u: np.ndarray, q: np.ndarray) -> np.ndarray:
-        # sign of cross((u - o), (q - o)), pairwise over edges i (o, u) and points q
-        return np.sign((u[:, None, 0] - o[:, None, 0]) * (q[None, :, 1] - o[:, None, 1])
-                       - (u[:, None, 1] - o[:, None, 1]) * (q[None, :, 0] - o[:, None, 0]))
+    def orient(e: np.ndarray, q: np.ndarray) -> np.ndarray:
+        d, r = b[e] - a[e], q - a[e]
+        return np.sign(d[:, 0] * r[:, 1] - d[:, 1] * r[:, 0])
 
-    o1 = orient(a, b, a)  # edge i vs start of edge j
-    o2 = orient(a, b, b)  # edge i vs end of edge j
-    idx = np.arange(n)
-    gap = np.abs(idx[:, None] - idx[None, :])
-    valid = np.triu((gap > 1) & (gap != n - 1), 1)
-    proper = (o1 * o2 < 0) & (o1.T * o2.T < 0) & valid
-    if proper.any():
-        i, j = np.argwhere(proper)[0]
-        return ("cross", int(i), int(j))
-    touch = (o1 * o2 <= 0) & (o1.T * o2.T <= 0)
-    col = (o1 == 0) & (o2 == 0)
-    if col.any():  # collinear pairs meet only where their extents overlap
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        overlap = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]),
-                         axis=2)
-        touch = np.where(col, overlap, touch)
-    touch &= valid
-    if touch.any():
-        i, j = np.argwhere(touch)[0]
-        return ("touch", int(i), int(j))
+    d1, d2 = orient(ei, a[ej]), orient(ei, b[ej])
+    d3, d4 = orient(ej, a[ei]), orient(ej, b[ei])
+    # boxes overlap, so collinear pairs (all four 0) overlap too: they touch
+    for kind, hit in (("cross", (d1 * d2 < 0) & (d3 * d4 < 0)),
+                      ("touch", (d1 * d2 <= 0) & (d3 * d4 <= 0))):
+        if hit.any():
+            k = np.lexsort((ej[hit], ei[hit]))[0]
+            return (kind, int(ei[hit][k]), int(ej[hit][k]))
     return None
 
 

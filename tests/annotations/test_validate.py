@@ -6,6 +6,7 @@ import json
 import random
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -194,3 +195,43 @@ def test_touching_outline_is_a_warning_crossing_an_error(tmp_path):
     path.write_text(json.dumps(_via2({"a.png": [_poly(*pinch), _poly(*spike)]})))
     got = {(p.region, p.severity, p.code) for p in validate_path(path)}
     assert got == {(0, "warning", "self-touching"), (1, "warning", "self-touching")}
+
+
+def _brute_meet(pts: list[tuple[int, int]]) -> str | None:
+    """O(n^2) reference in exact integers: 'cross' if any non-adjacent edges properly
+    cross, else 'touch' if any meet, else None."""
+    n = len(pts)
+
+    def o(p, q, r):
+        v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        return (v > 0) - (v < 0)
+
+    def on(p, q, r):  # r on segment pq, given collinear
+        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and \
+            min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+    found = None
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue
+            a, b, c, d = pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n]
+            d1, d2, d3, d4 = o(a, b, c), o(a, b, d), o(c, d, a), o(c, d, b)
+            if d1 * d2 < 0 and d3 * d4 < 0:
+                return "cross"
+            if (d1 == 0 and on(a, b, c)) or (d2 == 0 and on(a, b, d)) or \
+                    (d3 == 0 and on(c, d, a)) or (d4 == 0 and on(c, d, b)):
+                found = "touch"
+    return found
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 6)), min_size=4, max_size=9))
+def test_edge_sweep_matches_brute_force(pts):
+    from ivos_bench.annotations.validate import _segments_intersect
+
+    clean = [q for k, q in enumerate(pts) if q != pts[k - 1]]
+    if len(clean) < 4:
+        return
+    hit = _segments_intersect(np.array(clean, dtype=np.float64))
+    assert (hit[0] if hit else None) == _brute_meet(clean)
