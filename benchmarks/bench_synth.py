@@ -4,8 +4,8 @@ Run: .venv/bin/python benchmarks/bench_synth.py [--presets tiny,small] [--full-s
 
 Wall time is reported beside CPU time (the machine may be shared) and against a
 reference operation timed in the same process (JPEG-encoding one 480x640 frame), so runs
-on loaded machines stay comparable. The ``full`` preset is measured on a sample of its
-sessions (N teaching sessions, N tasks, N DAVIS videos) and extrapolated by its counts.
+on loaded machines stay comparable. The ``full`` preset is measured by generating a fraction
+of it for real (N instances, N tasks, N DAVIS videos) and extrapolated by frame count.
 """
 
 from __future__ import annotations
@@ -52,55 +52,36 @@ def bench_presets(names: list[str], ref: float) -> None:
 
 
 def bench_full(sample: int, ref: float) -> None:
+    """Generate a fraction of the full preset for real (files written) and extrapolate by
+    frame count: ``sample`` instances (x 10 sessions), ``sample`` tasks (human and robot
+    alternately), ``sample`` DAVIS videos, all at the full preset's sizes."""
+    import dataclasses
+
+    from ivos_bench.synth import generate
     from ivos_bench.synth.presets import PRESETS
-    from ivos_bench.synth.raster import mask_polygon
-    from ivos_bench.synth.scenes import render_davis
     from ivos_bench.synth.world import plan_davis, plan_tasks, plan_teaching
-    from ivos_bench.synth.writers import render_task_spec, render_teaching_spec
 
-    p = PRESETS["full"]
-    teach, tasks, davis = plan_teaching(p, 0), plan_tasks(p, 0), plan_davis(p, 0)
-    step = max(len(teach) // sample, 1)
-
-    def run_teach() -> int:
-        n = 0
-        for spec in teach[::step][:sample]:
-            for f in render_teaching_spec(spec, p, 0):
-                for o in f.objects:
-                    mask_polygon(o.mask)
-                n += 1
-        return n
-
-    def run_tasks() -> int:
-        n = 0
-        for spec in tasks[:: max(len(tasks) // sample, 1)][:sample]:
-            for f in render_task_spec(spec, p, 0).frames:
-                for o in f.objects:
-                    mask_polygon(o.mask)
-                n += 1
-        return n
-
-    def run_davis() -> int:
-        h, w = p.davis_size
-        return sum(len(render_davis(0, s.name, p.davis_frames, h, w, s.num_objects))
-                   for s in davis[:sample])
-
-    print(f"\nfull preset, {sample} sessions of each kind rendered (+ polygons traced), "
-          "extrapolated by count:\n")
-    print("| part | sessions | frames/session | wall ms/frame | CPU ms/frame | x ref | "
-          "extrapolated CPU min |")
-    print("|---|---|---|---|---|---|---|")
-    total = 0.0
-    for label, fn, count, per_seq in (("teaching", run_teach, len(teach), p.teach_frames),
-                                      ("tasks", run_tasks, len(tasks), p.task_frames),
-                                      ("davis", run_davis, len(davis), p.davis_frames)):
-        n, wall, cpu = _timed(fn)
-        est = cpu / n * count * per_seq / 60
-        total += est
-        print(f"| {label} | {count} | {per_seq} | {wall / n * 1e3:.1f} | {cpu / n * 1e3:.1f} | "
-              f"{wall / n / ref:.0f} | {est:.1f} |")
-    print(f"\nextrapolated full generation (render + trace, file writes excluded): "
-          f"{total:.1f} CPU min")
+    full = PRESETS["full"]
+    per_actor = len(full.tasks) // 2
+    tasks = tuple(full.tasks[(k % 2) * 7 + (k // 2) * per_actor // sample] for k in range(sample))
+    part = dataclasses.replace(full, instances=full.instances[:sample], tasks=tasks,
+                               davis_train=sample, davis_val=0)
+    n_full = {"raw": len(plan_teaching(full, 0)) * full.teach_frames
+              + len(plan_tasks(full, 0)) * full.task_frames,
+              "davis": len(plan_davis(full, 0)) * full.davis_frames}
+    print(f"\nfull preset: a fraction generated for real ({sample} instances x 10 sessions, "
+          f"{sample} tasks, {sample} DAVIS videos), extrapolated by frame count:\n")
+    print("| layout | frames generated | wall ms/frame | CPU ms/frame | x ref | full frames | "
+          "extrapolated wall min | extrapolated CPU min |")
+    print("|---|---|---|---|---|---|---|---|")
+    for layout in ("raw", "davis"):
+        with tempfile.TemporaryDirectory() as tmp:
+            r, wall, cpu = _timed(lambda layout=layout, tmp=tmp: generate(
+                Path(tmp) / "w", part, 0, layout, progress=False))
+        n = r.frames
+        print(f"| {layout} | {n} | {wall / n * 1e3:.1f} | {cpu / n * 1e3:.1f} | "
+              f"{wall / n / ref:.0f} | {n_full[layout]} | {wall / n * n_full[layout] / 60:.1f} | "
+              f"{cpu / n * n_full[layout] / 60:.1f} |")
 
 
 def main() -> None:

@@ -89,8 +89,10 @@ def teaching_pose(transformation: str, t: float, h: int, w: int, base: float,
     drift_x = 0.5 * w + 0.05 * w * np.sin(2 * np.pi * t + phase)
     drift_y = 0.42 * h + 0.03 * h * np.cos(2 * np.pi * t + phase)
     if transformation == "translation":
-        return Pose(0.5 * w + 0.22 * w * np.sin(2 * np.pi * t + phase),
-                    0.42 * h + 0.1 * h * np.sin(4 * np.pi * t + phase), base,
+        # half a sweep across the frame (about 0.04 widths per frame at 16 frames), moving
+        # from the first frame on: the teaching frames must show motion
+        return Pose(0.5 * w + 0.22 * w * np.sin(np.pi * t + phase),
+                    0.42 * h + 0.08 * h * np.sin(2 * np.pi * t + phase), base,
                     0.08 * np.sin(2 * np.pi * t))
     if transformation == "scale":
         return Pose(drift_x, drift_y, base * (0.6 + 0.75 * (0.5 - 0.5 * np.cos(2 * np.pi * t))),
@@ -121,7 +123,8 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
     person = human_look(stable_rng(seed, "person", illumination))
     side = -1.0 if rng.random() < 0.5 else 1.0
     anchor = np.array([width * (0.5 + side * 0.45), height * 1.3])
-    phase, turn = float(rng.uniform(0, 2 * np.pi)), (-1.0 if rng.random() < 0.5 else 1.0)
+    phase = float(rng.uniform(-0.6, 0.6)) + (np.pi if rng.random() < 0.5 else 0.0)
+    turn = -1.0 if rng.random() < 0.5 else 1.0
     frames = []
     for i in range(num_frames):
         t = i / max(num_frames - 1, 1)

@@ -66,6 +66,8 @@ def test_taught_object_moves_with_the_hand_that_occludes_it(transformation: str)
     mh = np.array([_centroid(m) for m in hand])
     if transformation == "translation":
         assert np.ptp(mo[:, 0]) > 0.2 * W
+        # the first two frames (what the hri protocol teaches on) already show motion
+        assert np.hypot(*(mo[1] - mo[0])) > 0.02 * W
         # they move together: displacements point the same way
         do, dh = np.diff(mo, axis=0), np.diff(mh, axis=0)
         assert np.mean(np.sum(do * dh, axis=1) > 0) >= 0.8
