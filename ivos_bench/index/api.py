@@ -42,6 +42,7 @@ class Index:
         self._tables: dict[str, pd.DataFrame] = {}
         self._region_groups: dict[tuple[str, int], np.ndarray] | None = None
         self._extra_splits: dict[tuple[str, ...], pd.DataFrame] = {}
+        self._lookup: dict[str, dict[tuple[str, Any], int]] = {}
         for name in TABLES:
             if not (self.path / f"{name}.parquet").is_file():
                 raise IvosError(f"index is incomplete: {name}.parquet is missing (rebuild "
@@ -132,19 +133,29 @@ class Index:
         return self._rows_of("trajectories", selection, sel)
 
     # -- frames and masks ----------------------------------------------------------------
+    def _positions(self, name: str, key: str) -> dict[tuple[str, Any], int]:
+        """(sequence_id, value of ``key``) -> row position in table ``name`` (cached)."""
+        cache_key = f"{name}.{key}"
+        if cache_key not in self._lookup:
+            df = self.table(name)
+            self._lookup[cache_key] = {
+                (str(a), b if key == "name" else int(b)): i
+                for i, (a, b) in enumerate(zip(df["sequence_id"], df[key], strict=True))}
+        return self._lookup[cache_key]
+
     def _frame(self, seq: str, frame: int | str) -> dict[str, Any]:
-        frames = self.table("frames")
-        rows = frames[frames["sequence_id"] == seq]
-        if not len(rows):
-            raise IvosError(f"sequence {seq!r} is not in the index", file=self.path)
         if isinstance(frame, str) and not frame.isdigit():
-            hit = rows[rows["name"] == frame]
+            pos = self._positions("frames", "name").get((seq, frame))
         else:
-            hit = rows[rows["frame_index"] == int(frame)]
-        if not len(hit):
-            raise IvosError(f"sequence {seq!r} has no frame {frame!r} "
-                            f"({len(rows)} frames)", file=self.path)
-        return {str(k): v for k, v in hit.iloc[0].to_dict().items()}
+            pos = self._positions("frames", "frame_index").get((seq, int(frame)))
+        if pos is None:
+            n = int((self.table("frames")["sequence_id"] == seq).sum())
+            if not n:
+                raise IvosError(f"sequence {seq!r} is not in the index", file=self.path)
+            raise IvosError(f"sequence {seq!r} has no frame {frame!r} ({n} frames)",
+                            file=self.path)
+        row = self.table("frames").iloc[pos]
+        return {str(k): v for k, v in row.to_dict().items()}
 
     def image(self, seq: str, frame: int | str) -> np.ndarray:
         """The frame as uint8 (H, W, 3) RGB. ``frame`` is an index or a frame name."""
@@ -176,10 +187,9 @@ class Index:
         if not row["annotated"]:
             raise IvosError(f"frame {row['name']} of {seq!r} is not annotated", file=self.path)
         fi, h, w = int(row["frame_index"]), int(row["height"]), int(row["width"])
-        masks = self.table("masks")
-        m = masks[(masks["sequence_id"] == seq) & (masks["frame_index"] == fi)]
-        if len(m):
-            return self._mask_file(seq, m.iloc[0], h, w)
+        pos = self._positions("masks", "frame_index").get((seq, fi))
+        if pos is not None:
+            return self._mask_file(seq, self.table("masks").iloc[pos], h, w)
         return self._rasterize(seq, fi, h, w)
 
     def _rasterize(self, seq: str, fi: int, h: int, w: int) -> np.ndarray:

@@ -64,6 +64,21 @@ def test_fingerprint_changes_with_content_not_location(tmp_path: Path) -> None:
     assert build_index(moved, tmp_path / "i4").fingerprint not in (fp0, fp1, fp2)
 
 
+def test_fingerprint_covers_mask_files_and_recorded_trajectories(tmp_path: Path) -> None:
+    root = make_release(tmp_path / "rel")
+    fp0 = build_index(root, tmp_path / "i0").fingerprint
+    m = root / "Scale/Masks/mug1/mug1_0002.png"
+    arr = np.asarray(Image.open(m)).copy()
+    arr[0, 0] = 255
+    Image.fromarray(arr).save(m)
+    assert build_index(root, tmp_path / "i1").fingerprint != fp0
+    raw = make_raw(tmp_path / "raw")
+    fp1 = build_index(raw, tmp_path / "i2").fingerprint
+    tr = raw / TASK / "trajectory.csv"
+    tr.write_text(tr.read_text() + "0.400000," + ",".join(["0.1"] * 7) + "\n")
+    assert build_index(raw, tmp_path / "i3").fingerprint != fp1
+
+
 def test_failed_build_leaves_previous_index(tmp_path: Path) -> None:
     root = make_raw(tmp_path / "ds")
     build_index(root, tmp_path / "idx")
