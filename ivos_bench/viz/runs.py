@@ -20,7 +20,8 @@ _SCORE_COLUMNS = ("sequence_id", "frame_index", "object_id", "J", "F")
 
 
 def read_png(path: Path) -> np.ndarray:
-    """A label/grey PNG as a 2-D array of its stored values (palette indices, not colours)."""
+    """A grey PNG (8 or 16 bit) or palette PNG as a 2-D array of its stored values (for
+    probabilities; label maps are read with :func:`ivos_bench.masks.read_label_png`)."""
     from PIL import Image, UnidentifiedImageError
 
     try:

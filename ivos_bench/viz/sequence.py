@@ -18,6 +18,7 @@ import pandas as pd
 import rerun as rr
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.masks import read_label_png
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
@@ -176,7 +177,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
 
         def preds() -> Iterator[np.ndarray]:
             for f in pred_files:
-                v = read_png(f)
+                v = read_label_png(f)
                 single = v.dtype == np.uint8 and not np.any((v != 0) & (v != 255))
                 yield _apply_lut(lut_single if single else lut_ids, v, str(f))
         log_segmentations(rec, p.prediction(run.name), timeline, pred_frames, preds(), batch=batch)
@@ -198,7 +199,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
         hard: list[tuple[int, np.ndarray]] = []
         soft: list[tuple[int, np.ndarray]] = []
         for f, path in zip(frames, pfiles, strict=True):
-            values = read_png(path)
+            values = read_label_png(path)
             mapped = _pseudo_map(values, path)
             (hard if mapped is not None else soft).append((f, mapped if mapped is not None
                                                            else values))
