@@ -97,3 +97,45 @@ def ref_statistics(values: list[float]) -> tuple[float, float, float]:
     first = values[edges[0]:edges[1] + 1]
     last = values[edges[3]:edges[4] + 1]
     return mean, recall, sum(first) / len(first) - sum(last) / len(last)
+
+
+def official_style_prf(gt: np.ndarray, pred: np.ndarray, void: np.ndarray | None = None,
+                       bound_th: float = 0.008) -> tuple[float, float, float]:
+    """davis2017-evaluation ``f_measure`` transcribed: whole-image boundary maps, cv2.dilate
+    with the skimage disk, np.sum. Vectorised, so usable at 480x854."""
+    import cv2
+    from skimage.morphology import disk
+
+    keep = np.ones(gt.shape, bool) if void is None else ~void.astype(bool)
+    fg = _official_bmap(pred.astype(bool) & keep)
+    gtb = _official_bmap(gt.astype(bool) & keep)
+    r = ref_radius(*gt.shape, bound_th)
+    kernel = disk(r).astype(np.uint8)
+    fg_dil = cv2.dilate(fg.astype(np.uint8), kernel)
+    gt_dil = cv2.dilate(gtb.astype(np.uint8), kernel)
+    n_fg, n_gt = np.sum(fg), np.sum(gtb)
+    if n_fg == 0 and n_gt > 0:
+        p, rec = 1.0, 0.0
+    elif n_fg > 0 and n_gt == 0:
+        p, rec = 0.0, 1.0
+    elif n_fg == 0 and n_gt == 0:
+        p, rec = 1.0, 1.0
+    else:
+        p = float(np.sum(fg * gt_dil) / n_fg)
+        rec = float(np.sum(gtb * fg_dil) / n_gt)
+    f = 0.0 if p + rec == 0 else 2 * p * rec / (p + rec)
+    return p, rec, f
+
+
+def _official_bmap(seg: np.ndarray) -> np.ndarray:
+    e = np.zeros_like(seg)
+    s = np.zeros_like(seg)
+    se = np.zeros_like(seg)
+    e[:, :-1] = seg[:, 1:]
+    s[:-1, :] = seg[1:, :]
+    se[:-1, :-1] = seg[1:, 1:]
+    b = seg ^ e | seg ^ s | seg ^ se
+    b[-1, :] = seg[-1, :] ^ e[-1, :]
+    b[:, -1] = seg[:, -1] ^ s[:, -1]
+    b[-1, -1] = 0
+    return b

@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from metrics_reference import (
+    official_style_prf,
     ref_bmap,
     ref_disk_offsets,
     ref_jaccard,
@@ -87,8 +88,8 @@ def test_boundary_map_matches_reference(seg: np.ndarray) -> None:
     assert np.array_equal(seg2bmap(seg), ref_bmap(seg))
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(20, 90), st.integers(20, 90), st.integers(0, 2**32 - 1))
+@settings(max_examples=25, deadline=None)
+@given(st.integers(20, 60), st.integers(20, 60), st.integers(0, 2**32 - 1))
 def test_cropping_equals_full_image_at_realistic_radius(h: int, w: int, seed: int) -> None:
     # objects touching the image border and far from each other, r = ceil(0.008 * diag) or pixels
     rng = np.random.default_rng(seed)
@@ -189,3 +190,28 @@ def _official_decay_ok(values: np.ndarray) -> float:
 def test_statistics_of_one_and_no_frames() -> None:
     assert statistics([0.7]) == (0.7, 1.0, 0.0)
     assert all(math.isnan(x) for x in statistics([]))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.booleans())
+def test_full_size_frames_match_the_official_transcription(seed: int, with_void: bool) -> None:
+    # 480x854, r = 8: objects of any size, touching the border or not, with a void band
+    rng = np.random.default_rng(seed)
+    h, w = 480, 854
+
+    def blob() -> np.ndarray:
+        m = np.zeros((h, w), bool)
+        cy, cx = rng.integers(-50, h + 50), rng.integers(-50, w + 50)
+        ry, rx = rng.integers(1, 300), rng.integers(1, 500)
+        yy, xx = np.ogrid[:h, :w]
+        m[((yy - cy) / ry) ** 2 + ((xx - cx) / rx) ** 2 <= 1] = True
+        return m
+
+    gt, pred = blob(), blob() | (blob() if rng.random() < 0.3 else False)
+    void = None
+    if with_void:
+        void = np.zeros((h, w), bool)
+        y = int(rng.integers(0, h - 10))
+        void[y:y + 10, :] = True
+    assert boundary_prf(gt, pred, void) == pytest.approx(official_style_prf(gt, pred, void),
+                                                         abs=TOL)
