@@ -197,6 +197,10 @@ def load_raw(root: str | Path) -> LoadedDataset:
     seqs: list[SequenceSource] = []
     for s in sessions:
         meta_file = s.path / "session.json"
+        stated = s.meta.get("num_frames")
+        if isinstance(stated, int) and stated > len(s.frames):
+            raise IvosError(f"frames missing on disk: num_frames is {stated} but "
+                            f"{s.path / 'frames'} holds {len(s.frames)}", file=meta_file)
         warnings.extend(f"{meta_file}: {p}" for p in session_problems(s))
         pf = s.path_fields
         robot = s.meta.get("robot") if isinstance(s.meta.get("robot"), dict) else None

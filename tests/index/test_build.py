@@ -132,7 +132,7 @@ def test_warnings_and_strict(tmp_path: Path) -> None:
     root = make_raw(tmp_path / "ds")
     meta = root / "teaching/mug/mug1/translation/indoor/session.json"
     m = json.loads(meta.read_text())
-    m["num_frames"] = 99
+    m["num_frames"] = 5  # one frame more on disk than stated: a warning
     meta.write_text(json.dumps(m))
     seen: list[str] = []
     build_index(root, tmp_path / "idx", warn=seen.append)
@@ -140,6 +140,14 @@ def test_warnings_and_strict(tmp_path: Path) -> None:
     with pytest.raises(IvosError, match="--strict"):
         build_index(root, tmp_path / "idx2", strict=True)
     assert not (tmp_path / "idx2").exists()
+
+
+def test_frames_missing_on_disk(tmp_path: Path) -> None:
+    root = make_raw(tmp_path / "ds")
+    (root / "teaching/mug/mug1/translation/indoor/frames/000005.jpg").unlink()
+    with pytest.raises(IvosError, match="frames missing on disk: num_frames is 6") as err:
+        build_index(root, tmp_path / "idx")
+    assert "teaching/mug/mug1/translation/indoor/session.json" in str(err.value)
 
 
 def test_unknown_layout(tmp_path: Path) -> None:
