@@ -272,6 +272,8 @@ def _frame_name(r: Region, frames: list[str] | None) -> str:
         return f"{r.file}@{r.frame}"
     if r.time is not None:
         return f"{r.file}@{r.time:g}s"
+    if frames is not None:  # a VIA file name may carry a folder: match the base name
+        return r.file.replace("\\", "/").rsplit("/", 1)[-1]
     return r.file
 
 
@@ -315,7 +317,8 @@ def _check_project(rep: _Report, path: Path, project: ViaProject,
             seen[key] = r.index
     if frames is not None and on_disk is not None:
         for f in project.files:
-            if f.name not in on_disk and not f.is_video and f.name not in missing \
+            base = f.name.replace("\\", "/").rsplit("/", 1)[-1]
+            if base not in on_disk and not f.is_video and f.name not in missing \
                     and not project.regions_of(f.name):
                 rep.add("warning", "frame-not-on-disk", "file entry for a frame that is not in "
                         "the frames folder (it has no regions)", path, f.name)

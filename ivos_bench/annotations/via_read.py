@@ -549,7 +549,8 @@ def _json_kind(d: dict[str, Any]) -> str:
         return "via2-project"
     if isinstance(d.get("metadata"), dict) and ("file" in d or "view" in d):
         return "via3"
-    if all(isinstance(v, dict) and "filename" in v for v in d.values()):
+    if not d or any(isinstance(v, dict) and ("filename" in v or "regions" in v)
+                    for v in d.values()):
         return "via12-export"
     return "unknown"
 

@@ -235,3 +235,11 @@ def test_edge_sweep_matches_brute_force(pts):
         return
     hit = _segments_intersect(np.array(clean, dtype=np.float64))
     assert (hit[0] if hit else None) == _brute_meet(clean)
+
+
+def test_via_names_with_folders_match_frames_by_base_name(tmp_path):
+    _frames(tmp_path / "frames", 3)
+    (tmp_path / "annotations.json").write_text(json.dumps(_via2({
+        "frames/000001.png": [_poly([2, 10, 6], [2, 2, 9])],
+        "C:\\\\data\\\\000002.png": [_poly([2, 10, 6], [2, 2, 9])]})))
+    assert validate_path(tmp_path) == []

@@ -187,3 +187,11 @@ def test_via1_region_ids_give_the_order(tmp_path):
                                               "regions": regions}}))
     assert [r.shape.params["x"] for r in p.regions] == [0, 1, 2, 10]
     assert [r.index for r in p.regions] == [0, 1, 2, 3]
+
+
+def test_export_entry_without_filename_is_located_not_unreadable(tmp_path):
+    d = {"a.jpg1": {"filename": "a.jpg", "size": 1, "regions": []},
+         "b.jpg1": {"size": 1, "regions": []}}
+    with pytest.raises(IvosError) as exc:
+        read_via(_write(tmp_path, d))
+    assert not isinstance(exc.value, InputUnreadable) and "b.jpg1" in str(exc.value)
