@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import click
 
 
@@ -27,10 +29,13 @@ def index(root: str, output: str, layout: str | None, strict: bool, force: bool,
     from ivos_bench.index.splits import load_split_paths
 
     sets = load_split_paths(splits_files) if splits_files else None
+    start = time.perf_counter()
     info = build_index(root, output, layout=layout, strict=strict, force=force,
                        split_sets=sets, warn=lambda m: click.echo(f"warning: {m}", err=True))
+    took = time.perf_counter() - start
     c = info.counts
     click.echo(f"{output}: {info.layout} dataset {info.name!r}: {c['sequences']} sequences, "
                f"{c['frames']} frames ({c['annotated_frames']} annotated), {c['objects']} "
                f"objects, {c['regions']} regions, {c['masks']} mask files, "
-               f"{c['trajectories']} trajectory rows; fingerprint {info.fingerprint[:16]}")
+               f"{c['trajectories']} trajectory rows; fingerprint {info.fingerprint[:16]}; "
+               f"{took:.1f} s ({c['annotated_frames'] / max(took, 1e-9):,.0f} annotated frames/s)")
