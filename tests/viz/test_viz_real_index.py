@@ -3,10 +3,12 @@ layouts (raw with VIA polygons and robot way-points; DAVIS palette masks)."""
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from conftest import blob, read_rrd
 
@@ -91,3 +93,42 @@ def test_davis_void_and_object_ids(tmp_path: Path) -> None:
     ctx = ents["/dogs"].values("AnnotationContext:context")[0][0]
     labels_of = {c["class_id"]: c["class_description"]["info"]["label"] for c in ctx}
     assert labels_of[21] == "object 1" and labels_of[22] == "object 2"
+
+
+def test_a_harness_run_shows_predictions_probabilities_pseudo_labels_and_scores(
+        raw_rrd: tuple[Path, Path], tmp_path: Path) -> None:
+    from ivos_bench.harness.runner import run_segmenter
+
+    idx_path, _ = raw_rrd
+    plugin = Path(__file__).with_name("viz_plugin.py")
+    run = tmp_path / "blob-run"
+    result = run_segmenter(idx_path, f"{plugin}:Blob", "hri", run, selection=None,
+                           save_probabilities=True, save_pseudo_labels=True, progress=False)
+    assert result.ok
+    info = json.loads((run / "run.json").read_text())
+    unit = next(u for u in info["units"] if u["instance"] == "bottle1")
+    out = write_recording(idx_path, tmp_path / "run.rrd", {"instance": "bottle1"}, [run])
+    ents = read_rrd(out)[0]
+    idx = open_index(idx_path)
+    teach = "/" + unit["teach_sequence_id"]
+    pl = ents[f"{teach}/runs/blob-run/pseudo_labels/bottle1"]
+    assert pl.frames_with("SegmentationImage:buffer") == unit["teach_frames"]
+    scores = pd.read_parquet(run / "scores.parquet")
+    for ev in unit["evaluations"]:
+        seq = ev["sequence_id"]
+        if not seq.startswith("teaching/"):
+            continue
+        root = "/" + seq
+        mine = scores[scores["sequence_id"] == seq].sort_values("frame_index")
+        pred = ents[f"{root}/runs/blob-run/prediction"]
+        assert pred.frames_with("SegmentationImage:buffer") == mine["frame_index"].tolist()
+        frames = idx.frames(sequence=seq)
+        h, w = int(frames["height"].iloc[0]), int(frames["width"].iloc[0])
+        seg = np.frombuffer(blob(pred.values("SegmentationImage:buffer")[0]),
+                            np.uint16).reshape(h, w)
+        assert set(np.unique(seg).tolist()) <= {0, C.instance_class_id("bottle1")}
+        assert seg[h // 2, w // 2] == C.instance_class_id("bottle1")
+        prob = ents[f"{root}/runs/blob-run/probability/bottle1"]
+        assert prob.frames_with("EncodedImage:blob") == mine["frame_index"].tolist()
+        j = ents[f"{root}/scores/J/blob-run/bottle1"].values("Scalars:scalars")
+        assert [v[0] for v in j] == pytest.approx(mine["J"].tolist())
