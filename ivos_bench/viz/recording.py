@@ -146,9 +146,13 @@ def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = N
                              send_properties=False)
     url: str | None = None
     if mode == "spawn":
+        if not can_spawn_viewer():
+            raise IvosError("no rerun viewer can be started here (no display, or no `rerun` "
+                            "executable): use --save FILE.rrd or --serve")
         rec.spawn()
     elif mode == "serve":
-        url = rec.serve_grpc()
+        # the server keeps the whole recording for viewers that connect later
+        url = rec.serve_grpc(server_memory_limit="25%")
     else:
         raise IvosError(f"unknown viewer mode {mode!r} (spawn or serve)")
     log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)

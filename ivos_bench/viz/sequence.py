@@ -214,7 +214,11 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
             layout.soft_pseudo_labels = True
     scores = run.sequence_scores(sequence_id)
     if not scores.empty:
-        log_scores(rec, p, timeline, run.name, scores)
+        try:
+            log_scores(rec, p, timeline, run.name, scores)
+        except IvosError as exc:
+            raise IvosError(f"{sequence_id}: {exc.message}",
+                            file=run.path / "scores.parquet") from exc
         layout.scores = True
     has_any = (layout.prediction or layout.probabilities or layout.pseudo_labels
                or layout.soft_pseudo_labels or layout.scores)
@@ -278,10 +282,22 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     frame_of = {str(n): int(f) for n, f in zip(frames["name"], frames["frame_index"], strict=True)}
     for r in runs:
         run = r if isinstance(r, Run) else load_run(r)
+        check_run_matches(idx, run)
         run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, batch)
         if run_layout is not None:
             layout.runs.append(run_layout)
     return layout
+
+
+def check_run_matches(idx: Any, run: Run) -> None:
+    """IvosError when ``run.json`` names another dataset than the index (by fingerprint):
+    its frame names and object ids would not mean the same things."""
+    theirs = (run.info.get("dataset") or {}).get("fingerprint") \
+        if isinstance(run.info.get("dataset"), dict) else None
+    ours = getattr(getattr(idx, "info", None), "fingerprint", None)
+    if theirs and ours and theirs != ours:
+        raise IvosError(f"the run was made on another dataset (fingerprint {theirs[:12]}..., "
+                        f"the index has {ours[:12]}...)", file=run.path / "run.json")
 
 
 def _trajectories(idx: Any, sequence_id: str) -> pd.DataFrame | None:

@@ -132,3 +132,21 @@ def test_the_view_verb_does_not_import_rerun_or_numpy_at_start_up() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_a_run_of_another_dataset_or_unknown_frames_is_refused(world: World,
+                                                               tmp_path: Path) -> None:
+    info = json.loads((world.run_dir / "run.json").read_text())
+    info["dataset"] = {"fingerprint": "beef" * 16}
+    (world.run_dir / "run.json").write_text(json.dumps(info))
+    with pytest.raises(IvosError, match="another dataset") as exc:
+        write_recording(world.index, tmp_path / "f.rrd", None, [world.run_dir])
+    assert "run.json" in str(exc.value)
+    info["dataset"] = {"fingerprint": "f00d"}  # the fake index's: accepted
+    (world.run_dir / "run.json").write_text(json.dumps(info))
+    scores = pd.read_parquet(world.run_dir / "scores.parquet")
+    scores.loc[0, "frame_index"] = 99
+    scores.to_parquet(world.run_dir / "scores.parquet")
+    with pytest.raises(IvosError, match="frame 99 is not a frame") as exc:
+        write_recording(world.index, tmp_path / "g.rrd", None, [world.run_dir])
+    assert "scores.parquet" in str(exc.value)

@@ -218,3 +218,7 @@ def test_cli_view_saves_a_recording_named_after_the_selection(
         cli.main(["view", "idx", "--save", "a.rrd", "--serve"])
     assert exc.value.code == 2
     assert "at most one of" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # headless: --spawn is refused, with the way out
+        cli.main(["view", "idx", "--spawn"])
+    assert exc.value.code == 1
+    assert "use --save FILE.rrd or --serve" in capsys.readouterr().err
