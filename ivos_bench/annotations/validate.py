@@ -316,10 +316,11 @@ def _check_project(rep: _Report, path: Path, project: ViaProject,
         else:
             seen[key] = r.index
     if frames is not None and on_disk is not None:
+        with_regions = {r.file for r in project.regions}
         for f in project.files:
             base = f.name.replace("\\", "/").rsplit("/", 1)[-1]
             if base not in on_disk and not f.is_video and f.name not in missing \
-                    and not project.regions_of(f.name):
+                    and f.name not in with_regions:
                 rep.add("warning", "frame-not-on-disk", "file entry for a frame that is not in "
                         "the frames folder (it has no regions)", path, f.name)
         _check_gaps(rep, path, sorted(annotated), frames)

@@ -255,6 +255,7 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
     files: list[ViaFile] = []
     regions: list[Region] = []
     names: set[str] = set()
+    per_file: dict[str, int] = {}  # regions so far per file (a file listed twice continues)
     for key, e in meta.items():
         try:
             if not isinstance(e, dict):
@@ -281,7 +282,8 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
         else:
             ctx.error("'regions' must be a list or an object", name)
             continue
-        base = sum(1 for r in regions if r.file == name)
+        base = per_file.get(name, 0)
+        per_file[name] = base + len(items)
         for i, r in enumerate(items):
             try:
                 if not isinstance(r, dict):
@@ -449,6 +451,7 @@ def _read_csv(ctx: _Ctx, text: str, fps: float | None) -> ViaProject:
 def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> ViaProject:
     files: dict[str, ViaFile] = {}
     regions: list[Region] = []
+    per_file: dict[str, int] = {}
     for line, row in records:
         if not row or (len(row) == 1 and not row[0].strip()) or row[0].startswith("#"):
             continue
@@ -469,7 +472,8 @@ def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> Via
             count = row[3].strip()
             if (count in ("", "0")) and shape_raw in ({}, None):
                 continue
-            idx = sum(1 for r in regions if r.file == name)
+            idx = per_file.get(name, 0)
+            per_file[name] = idx + 1
             shape = _shape_v12(ctx, shape_raw, version, name, idx, line)
             attrs = _attrs(ctx, _csv_json(ctx, row[6], "region_attributes", name, idx, line),
                            "region_attributes", name, idx, line)
