@@ -9,7 +9,7 @@ same process it times the pieces a frame cannot avoid: JPEG decode (``idx.image`
 decode (``idx.mask``), and prints the overhead as a multiple of the JPEG decode, so that
 the number survives a loaded machine.
 
-Run: .venv/bin/python benchmarks/bench_harness.py [--sequences 4] [--frames 40]
+Run: .venv/bin/python benchmarks/bench_harness.py [--sequences 4] [--frames 60]
 """
 
 from __future__ import annotations
@@ -58,25 +58,21 @@ def make_davis(root: Path, sequences: int, frames: int) -> None:
     (sets / "val.txt").write_text("".join(f"seq{s:02d}\n" for s in range(sequences)))
 
 
-def reference_ms(idx: object, sequences: list[str], frames: int) -> tuple[float, float]:
-    """Median JPEG and mask decode time per frame (ms)."""
-    jpeg, mask = [], []
+def reference_ms(idx: object, sequences: list[str], frames: int) -> float:
+    """Wall ms per frame of reading it and its ground truth (``idx.image`` + ``idx.mask``),
+    one after the other: the I/O a scored frame cannot avoid."""
+    t0 = time.perf_counter()
     for seq in sequences:
         for i in range(frames):
-            t0 = time.perf_counter()
             idx.image(seq, i)  # type: ignore[attr-defined]
-            t1 = time.perf_counter()
             idx.mask(seq, i)  # type: ignore[attr-defined]
-            t2 = time.perf_counter()
-            jpeg.append(t1 - t0)
-            mask.append(t2 - t1)
-    return 1e3 * statistics.median(jpeg), 1e3 * statistics.median(mask)
+    return 1e3 * (time.perf_counter() - t0) / (len(sequences) * frames)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sequences", type=int, default=4)
-    parser.add_argument("--frames", type=int, default=40)
+    parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--profile", action="store_true", help="print the top functions")
     args = parser.parse_args()
@@ -92,37 +88,37 @@ def main() -> None:
         idx = open_index(tmp / "index")
         seqs = sorted(idx.sequences()["sequence_id"])
         n = args.sequences * args.frames
-        overheads, unit_overheads, ratios = [], [], []
+        rows = []
         for r in range(args.repeat):
-            jpeg_ms, mask_ms = reference_ms(idx, seqs, args.frames)
+            reads_ms = reference_ms(idx, seqs, args.frames)
             profiler = cProfile.Profile() if args.profile and r == 0 else None
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             if profiler:
                 profiler.enable()
             result = run_segmenter(idx, "all-foreground", "unsupervised", tmp / f"run{r}",
                                    progress=False)
             if profiler:
                 profiler.disable()
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             run = json.loads((tmp / f"run{r}" / "run.json").read_text())
             seg = sum(u["timings"]["teach_s"] + u["timings"]["segment_s"] for u in run["units"])
-            harness_unit = sum(u["timings"]["harness_s"] for u in run["units"])
             assert result.ok and len(result.scores) == n
-            overhead = 1e3 * (wall - seg) / n
-            overheads.append(overhead)
-            unit_overheads.append(1e3 * harness_unit / n)
-            ratios.append(overhead / jpeg_ms)
-            print(f"run {r}: {n} frames, wall {wall:.2f} s, segmenter {1e3 * seg / n:.2f} ms/frame, "
-                  f"overhead {overhead:.2f} ms/frame (in units {1e3 * harness_unit / n:.2f}), "
-                  f"JPEG decode {jpeg_ms:.2f} ms, mask decode {mask_ms:.2f} ms, "
-                  f"overhead / JPEG decode {overhead / jpeg_ms:.2f}")
+            row = {"overhead": 1e3 * (wall - seg) / n, "cpu": 1e3 * (cpu - seg) / n,
+                   "seg": 1e3 * seg / n, "reads": reads_ms}
+            rows.append(row)
+            print(f"run {r}: {n} frames in {wall:.2f} s; segmenter {row['seg']:.2f} ms/frame; "
+                  f"overhead {row['overhead']:.2f} ms/frame wall, {row['cpu']:.2f} ms/frame CPU; "
+                  f"reference reads {reads_ms:.2f} ms/frame; "
+                  f"overhead / reads {row['overhead'] / reads_ms:.2f}")
             if profiler:
                 s = io.StringIO()
                 pstats.Stats(profiler, stream=s).sort_stats("tottime").print_stats(15)
                 print(s.getvalue())
-        print(f"median overhead {statistics.median(overheads):.2f} ms/frame "
-              f"(per-unit part {statistics.median(unit_overheads):.2f}), "
-              f"{statistics.median(ratios):.2f} x JPEG decode")
+        best = min(rows, key=lambda x: x["overhead"])
+        med = statistics.median(x["overhead"] for x in rows)
+        ratio = statistics.median(x["overhead"] / x["reads"] for x in rows)
+        print(f"overhead: best {best['overhead']:.2f} ms/frame (reads {best['reads']:.2f}), "
+              f"median {med:.2f} ms/frame; median overhead / reads {ratio:.2f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

@@ -225,6 +225,32 @@ class _Progress:
             self.bar.close()
 
 
+class _Writer:
+    """Atomic file writes (temp sibling + ``os.replace``, like :mod:`ivos_bench.atomic`)
+    for the many small files of a run: folders are created once, the temp name is fixed
+    (only this process writes ``RUN_DIR``)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.made: set[Path] = set()
+        self.suffix = f".{os.getpid()}.tmp"
+
+    def write(self, rel: str, data: bytes) -> None:
+        path = self.root / rel
+        folder = path.parent
+        if folder not in self.made:
+            folder.mkdir(parents=True, exist_ok=True)
+            self.made.add(folder)
+        tmp = folder / f".{path.name}{self.suffix}"
+        try:
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+
+
 class _Run:
     """The client side of one run: owns ``RUN_DIR`` and run.json."""
 
@@ -235,6 +261,7 @@ class _Run:
         self.units = units
         self.coverage = coverage
         self.parts: dict[int, Any] = {}
+        self.writer = _Writer(run_dir)
 
     def save(self) -> None:
         entries = self.run["units"]
@@ -283,7 +310,7 @@ class _Run:
                      timings=result.timings, peak_rss_mib=result.peak_rss_mib)
         if result.status == "done":
             for rel, data in result.files:
-                write_bytes(self.dir / rel, data)
+                self.writer.write(rel, data)
             part = _scores_frame(result.scores)
             write_bytes(self.dir / "units" / str(result.ordinal) / "scores.parquet",
                         _parquet_bytes(part))
