@@ -53,8 +53,9 @@ def run_main(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, 
 def test_help_lists_every_verb_with_its_summary(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run_main(["--help"], capsys)
     assert code == 0
+    commands = out.split("Commands:", 1)[1].splitlines()
     for verb, (_, summary) in cli.VERBS.items():
-        line = next(ln for ln in out.splitlines() if ln.strip().startswith(verb + " "))
+        line = next(ln for ln in commands if ln.strip().startswith(verb + " "))
         assert summary.split()[0] in line
 
 
