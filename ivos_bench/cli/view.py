@@ -24,9 +24,13 @@ from ivos_bench.cli.options import selection_from_kwargs, selection_options
 @click.option("--spawn", is_flag=True, help="Start a native rerun viewer and stream to it.")
 @click.option("--serve", is_flag=True,
               help="Serve the recording over gRPC from this process until Ctrl-C.")
+@click.option("--run-sequences", is_flag=True,
+              help="Only the selected sequences the --run folders cover (taught on or "
+                   "predicted), e.g. a taught instance's teaching, scale, rotation and task "
+                   "videos.")
 @click.option("--no-polygons", is_flag=True, help="Leave out the VIA polygon outlines.")
 def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, serve: bool,
-         no_polygons: bool, **kwargs: Any) -> None:
+         run_sequences: bool, no_polygons: bool, **kwargs: Any) -> None:
     """Show INDEX's selected sequences (and --run results) in the rerun viewer.
 
     Per sequence: frames, ground truth and VIA polygons, each run's predictions,
@@ -36,11 +40,14 @@ def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, se
     selection = selection_from_kwargs(kwargs)
     if sum((save is not None, spawn, serve)) > 1:
         raise click.UsageError("give at most one of --save, --spawn, --serve")
+    if run_sequences and not runs:
+        raise click.UsageError("--run-sequences needs at least one --run")
     from ivos_bench.viz import recording
 
     if spawn or serve or (save is None and recording.can_spawn_viewer()):
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,
+                                            run_sequences=run_sequences,
                                             polygons=not no_polygons)
         if url is None:
             click.echo("sent to the rerun viewer", err=True)
@@ -48,7 +55,9 @@ def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, se
         click.echo(f"serving at {url} (open it with `rerun {url}`); Ctrl-C to stop", err=True)
         while True:  # the server lives in this process
             time.sleep(3600)
-    out = save if save is not None else Path(recording.default_rrd_name(selection))
-    path = recording.write_recording(index, out, selection, runs, polygons=not no_polygons)
+    names = [r.name for r in runs] if run_sequences else []
+    out = save if save is not None else Path(recording.default_rrd_name(selection, names))
+    path = recording.write_recording(index, out, selection, runs, run_sequences=run_sequences,
+                                     polygons=not no_polygons)
     size_mib = path.stat().st_size / 2**20
     click.echo(f"wrote {path} ({size_mib:.1f} MiB); open it with `rerun {path}`")

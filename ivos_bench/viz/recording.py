@@ -25,17 +25,21 @@ from ivos_bench.viz.sequence import as_runs, log_sequence
 APPLICATION_ID = "ivos-bench"
 
 
-def selection_slug(selection: Any) -> str:
-    """A file-name-safe name of a selection: ``split-scale_instance-bottle2``, ``all``."""
+def selection_slug(selection: Any, run_names: Iterable[str] = ()) -> str:
+    """A file-name-safe name of a selection: ``split-scale_instance-bottle2``, ``all``;
+    ``runs-<names>`` is added for a recording of the runs' sequences."""
     sel = _as_selection(selection)
     parts = [f"{k}-{'+'.join(v)}" for k, v in sel.as_dict().items() if k != "splits_files"]
+    names = list(run_names)
+    if names:
+        parts.append("runs-" + "+".join(names))
     slug = re.sub(r"[^A-Za-z0-9._+=-]+", "-", "_".join(parts)).strip("-")
     return (slug or "all")[:120]
 
 
-def default_rrd_name(selection: Any) -> str:
+def default_rrd_name(selection: Any, run_names: Iterable[str] = ()) -> str:
     """``ivos-view-<selection slug>.rrd``."""
-    return f"ivos-view-{selection_slug(selection)}.rrd"
+    return f"ivos-view-{selection_slug(selection, run_names)}.rrd"
 
 
 def _as_selection(selection: Any) -> Any:
@@ -50,13 +54,20 @@ def _as_selection(selection: Any) -> Any:
     raise IvosError(f"a selection is a Selection or a mapping of keywords, got {selection!r}")
 
 
-def select_sequences(idx: Any, selection: Any) -> list[str]:
-    """Sequence ids of the selection, in the index's order."""
+def select_sequences(idx: Any, selection: Any, runs: Iterable[Run] = (),
+                     run_sequences: bool = False) -> list[str]:
+    """Sequence ids of the selection, in the index's order; with ``run_sequences`` only
+    those the runs cover (predicted or taught on, :meth:`Run.covered_sequences`)."""
     sel = _as_selection(selection)
     df = idx.sequences(selection=sel)
     ids = [str(s) for s in df["sequence_id"]]
+    what = f"the selection ({sel.describe()})"
+    if run_sequences:
+        covered = set().union(*(r.covered_sequences() for r in runs))
+        ids = [s for s in ids if s in covered]
+        what += " and the runs' sequences"
     if not ids:
-        raise IvosError(f"the selection ({sel.describe()}) matches no sequence")
+        raise IvosError(f"no sequence in {what}")
     return ids
 
 
@@ -89,19 +100,22 @@ def _open(index: Any) -> Any:
 
 
 def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection: Any = None,
-                    runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
-                    batch: int = DEFAULT_BATCH) -> Path:
+                    runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
+                    polygons: bool = True, batch: int = DEFAULT_BATCH) -> Path:
     """Write one .rrd of the selected sequences with ground truth and the runs' layers.
 
     ``index_path`` is an index folder (or an opened index); ``selection`` a
     :class:`~ivos_bench.index.selection.Selection` or a mapping of selection keywords
-    (``{"instance": "bottle2"}``); ``runs`` are RUN_DIRs. The file is written atomically
+    (``{"instance": "bottle2"}``); ``runs`` are RUN_DIRs; ``run_sequences`` keeps only the
+    selected sequences the runs cover (for an ``hri`` run of one taught instance: its
+    teaching video with the pseudo-labels and every video it was evaluated on, tasks
+    included). The file is written atomically
     (a temporary sibling renamed into place). Returns the path written.
     """
     out = Path(out_rrd)
     idx = _open(index_path)
     run_list = as_runs(runs)
-    ids = select_sequences(idx, selection)
+    ids = select_sequences(idx, selection, run_list, run_sequences)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
                              send_properties=False)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -134,14 +148,15 @@ def can_spawn_viewer() -> bool:
 
 
 def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
-                     runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
-                     batch: int = DEFAULT_BATCH) -> tuple[rr.RecordingStream, str | None]:
+                     runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
+                     polygons: bool = True, batch: int = DEFAULT_BATCH
+                     ) -> tuple[rr.RecordingStream, str | None]:
     """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer) or ``serve`` (a
     gRPC server in this process; returns its URL). The caller keeps the process alive
     while serving."""
     idx = _open(index_path)
     run_list = as_runs(runs)
-    ids = select_sequences(idx, selection)
+    ids = select_sequences(idx, selection, run_list, run_sequences)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
                              send_properties=False)
     url: str | None = None

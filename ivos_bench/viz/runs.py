@@ -75,6 +75,18 @@ class Run:
         """Pseudo-label sets taught on ``sequence_id``."""
         return [p for p in self.pseudo_labels if p.sequence_id == sequence_id]
 
+    def covered_sequences(self) -> set[str]:
+        """Sequences the run predicted or taught on: run.json ``sequences`` and
+        ``units[].teach_sequence_id``, the scored sequences, the pseudo-label sequences."""
+        out = {str(s) for s in (self.info.get("sequences") or {})} \
+            if isinstance(self.info.get("sequences"), dict) else set()
+        out |= {str(u["teach_sequence_id"]) for u in self.info.get("units", [])
+                if isinstance(u, dict) and u.get("teach_sequence_id")}
+        if not self.scores.empty:
+            out |= {str(s) for s in self.scores["sequence_id"].unique()}
+        out |= {p.sequence_id for p in self.pseudo_labels if p.sequence_id}
+        return out
+
     def sequence_scores(self, sequence_id: str) -> pd.DataFrame:
         """The run's score rows of one sequence (may be empty)."""
         if self.scores.empty:

@@ -132,3 +132,26 @@ def test_a_harness_run_shows_predictions_probabilities_pseudo_labels_and_scores(
         assert prob.frames_with("EncodedImage:blob") == mine["frame_index"].tolist()
         j = ents[f"{root}/scores/J/blob-run/bottle1"].values("Scalars:scalars")
         assert [v[0] for v in j] == pytest.approx(mine["J"].tolist())
+
+
+def test_run_sequences_follow_a_taught_instance_into_the_task_video(
+        raw_rrd: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ivos_bench import cli
+    from ivos_bench.harness.runner import run_segmenter
+
+    idx_path, _ = raw_rrd
+    plugin = Path(__file__).with_name("viz_plugin.py")
+    run = tmp_path / "mot"
+    assert run_segmenter(idx_path, f"{plugin}:Blob", "hri", run, selection={"instance": "bottle1"},
+                         save_pseudo_labels=True, progress=False).ok
+    info = json.loads((run / "run.json").read_text())
+    covered = set(info["sequences"]) | {u["teach_sequence_id"] for u in info["units"]}
+    assert TASK in covered
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["view", str(idx_path), "--run", str(run), "--run-sequences"])
+    assert exc.value.code == 0
+    ents = read_rrd(tmp_path / "ivos-view-runs-mot.rrd")[0]
+    logged = {k.split("/image")[0].lstrip("/") for k in ents if k.endswith("/image")}
+    assert logged == covered
+    assert f"/{TASK}/runs/mot/prediction" in ents

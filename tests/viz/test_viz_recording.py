@@ -182,7 +182,7 @@ def test_selection_picks_sequences_and_names_the_default_file(world: World,
     assert selection_slug({"split": ["scale", "rotation"], "task": "a/b"}) == \
         "split-scale+rotation_task-a-b"
     assert default_rrd_name(None) == "ivos-view-all.rrd"
-    with pytest.raises(IvosError, match="matches no sequence"):
+    with pytest.raises(IvosError, match="no sequence in the selection"):
         write_recording(world.index, tmp_path / "c.rrd", {"instance": "nothing9"})
     assert not (tmp_path / "c.rrd").exists()
 
