@@ -352,7 +352,8 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
     segments: list[TemporalSegment] = []
     counts: dict[tuple[str, Any], int] = {}  # region index is per file and video time
     for name, z, xy, av, line in rows:
-        key = (name, z[0] if isinstance(z, list) and len(z) == 1 else None)
+        t0 = z[0] if isinstance(z, list) and len(z) == 1 else None
+        key = (name, t0 if isinstance(t0, (int, float, str)) else None)
         idx = counts.get(key, 0)
         try:
             if not isinstance(z, list) or not isinstance(xy, list):
