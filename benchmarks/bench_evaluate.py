@@ -3,7 +3,8 @@
 Generates (outside the timing) a DAVIS folder of S sequences x N frames with 1-2 objects,
 indexes it, and writes a results folder of perturbed predictions (indexed palette PNGs);
 then times ``evaluate_results`` (protocol unsupervised: every frame scored) with 1 and 2
-workers, and, as a reference in the same process, the bare decode of every prediction PNG.
+workers and, in the same process, its parts alone: decoding the prediction PNGs, reading
+the ground truth through ``idx.mask`` and the metrics on arrays.
 Target (issue 5): >= 500 frames/s with 2 workers on the 2-core machine.
 
 Run: .venv/bin/python benchmarks/bench_evaluate.py [--sequences S] [--frames N] [--repeat R]
@@ -26,6 +27,7 @@ from ivos_bench.evaluate import evaluate_results
 from ivos_bench.index.api import open_index
 from ivos_bench.index.build import build_index
 from ivos_bench.masks import davis_palette, read_label_png
+from ivos_bench.metrics import score_label_maps
 
 H, W = 480, 854
 
@@ -85,19 +87,43 @@ def main() -> None:
             for p in pngs:
                 read_label_png(p)
 
-        timings: dict[str, list[float]] = {"decode only (1 process)": [], "evaluate, 1 worker": [],
-                                           "evaluate, 2 workers": []}
+        keys = [(p.parent.name, int(p.stem)) for p in pngs]
+        objects = {s: sorted(int(o) for o in idx.objects(sequence=s)["object_id"])
+                   for s in {k[0] for k in keys}}
+
+        def ground_truth() -> None:
+            for seq, fi in keys:
+                idx.mask(seq, fi)
+
+        gts = [idx.mask(seq, fi) for seq, fi in keys]
+        preds = [read_label_png(p) for p in pngs]
+
+        def metrics() -> None:
+            for (seq, _), gt, pred in zip(keys, gts, preds, strict=True):
+                score_label_maps(gt, pred, objects[seq])
+
+        timings: dict[str, list[float]] = {
+            "part: decode the prediction PNGs": [], "part: idx.mask (ground truth)": [],
+            "part: metrics (score_label_maps)": [], "evaluate, 1 worker": [],
+            "evaluate, 2 workers": []}
+        parts = {"part: decode the prediction PNGs": decode,
+                 "part: idx.mask (ground truth)": ground_truth,
+                 "part: metrics (score_label_maps)": metrics}
         frames_ref: pd.DataFrame | None = None
+        cpu: list[float] = []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            decode()
-            timings["decode only (1 process)"].append(time.perf_counter() - t0)
-            for w in (1, 2):
+            for name, fn in parts.items():
                 t0 = time.perf_counter()
+                fn()
+                timings[name].append(time.perf_counter() - t0)
+            for w in (1, 2):
+                t0, c0 = time.perf_counter(), time.process_time()
                 res = evaluate_results(idx, d / "results", "unsupervised", workers=w,
                                        progress=False)
                 timings[f"evaluate, {w} worker{'s' if w > 1 else ''}"].append(
                     time.perf_counter() - t0)
+                if w == 1:  # CPU seconds of the serial run: what one free core would take
+                    cpu.append(time.process_time() - c0)
                 scored = res.per_frame()
                 if frames_ref is None:
                     frames_ref = scored
@@ -110,6 +136,9 @@ def main() -> None:
         for name, ts in timings.items():
             t = statistics.median(ts)
             print(f"| {name} | {t:.2f} | {n / t:.0f} |")
+        c = statistics.median(cpu)
+        print(f"| evaluate, 1 worker, CPU time of the process | {c:.2f} | {n / c:.0f} per "
+              f"CPU-second (x2 = {2 * n / c:.0f} frames/s on 2 free cores) |")
 
 
 if __name__ == "__main__":
