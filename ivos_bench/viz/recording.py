@@ -83,9 +83,13 @@ def log_recording(rec: rr.RecordingStream, idx: Any, sequence_ids: Iterable[str]
                   runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
                   batch: int = DEFAULT_BATCH, blueprint: bool = True) -> list[SequenceLayout]:
     """Log several sequences (and runs) to ``rec``, then send the blueprint."""
+    from tqdm import tqdm
+
     run_list = as_runs(runs)
-    layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch)
-               for s in sequence_ids]
+    ids = list(sequence_ids)
+    bar = tqdm(ids, desc="view", unit="seq", file=sys.stderr, disable=not sys.stderr.isatty()
+               or len(ids) < 2)
+    layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch) for s in bar]
     if blueprint:
         rec.send_blueprint(make_blueprint(layouts))
     return layouts

@@ -147,6 +147,18 @@ def test_recording_has_a_blueprint_and_a_stable_recording_id(recorded: tuple,
                                                              tmp_path: Path) -> None:
     world, _, recs, bps = recorded
     assert len(recs) == 1 and len(bps) == 1
+    from rerun.chunk import RrdReader
+
+    views = set()
+    for chunk in RrdReader(tmp_path / "out" / "all.rrd").stream(store=bps[0]).to_chunks():
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:display_name" in rb.schema.names:
+            kinds = rb.column("ViewBlueprint:class_identifier").to_pylist()
+            names = rb.column("ViewBlueprint:display_name").to_pylist()
+            views |= {(k[0], n[0]) for k, n in zip(kinds, names, strict=True) if k and n}
+    assert {("2D", "ground truth"), ("2D", f"{RUN}: prediction"),
+            ("2D", f"{RUN}: pseudo-labels"), ("TimeSeries", "IoU"),
+            ("TimeSeries", "joint velocity [rad/s]")} <= views
     again = write_recording(world.index, tmp_path / "again.rrd", None, [world.run_dir])
     assert read_rrd(again)[1][0].recording_id == recs[0].recording_id
 
