@@ -148,8 +148,16 @@ def _grey8_png(data: bytes) -> bool:
     return (data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
             and len(data) > 25 and data[24] == 8 and data[25] == 0)
 
-def _by_name(files: dict[str, Path], frame_of: dict[str, int]) -> tuple[list[int], list[Path]]:
-    pairs = sorted((frame_of[n], p) for n, p in files.items() if n in frame_of)
+
+def _by_name(files: dict[str, Path], frame_of: dict[str, int],
+             sequence_id: str) -> tuple[list[int], list[Path]]:
+    """Frame indices and files, in frame order; a file named after no frame of the
+    sequence is an IvosError (the run is of other frames than the index has)."""
+    for name, path in files.items():
+        if name not in frame_of:
+            raise IvosError(f"{sequence_id} has no frame named {name!r} in the index",
+                            file=path)
+    pairs = sorted((frame_of[n], p) for n, p in files.items())
     return [f for f, _ in pairs], [p for _, p in pairs]
 
 
@@ -169,7 +177,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
              sequence_id: str, frame_of: dict[str, int], objects: ObjectClasses,
              batch: int) -> RunLayout | None:
     layout = RunLayout(run.name)
-    pred_frames, pred_files = _by_name(run.prediction_files(sequence_id), frame_of)
+    pred_frames, pred_files = _by_name(run.prediction_files(sequence_id), frame_of, sequence_id)
     if pred_frames:
         # A 0/255 mask (DAVIS results of one object) means that object; else values are ids.
         lut_ids = objects.lut(void_value=None)
@@ -183,7 +191,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
         log_segmentations(rec, p.prediction(run.name), timeline, pred_frames, preds(), batch=batch)
         layout.prediction = True
     for oid, files in run.probability_files(sequence_id).items():
-        frames, pfiles = _by_name(files, frame_of)
+        frames, pfiles = _by_name(files, frame_of, sequence_id)
         if frames:
             label = objects.label_of.get(oid, object_label(oid, None))
             data = [_read_bytes(f) for f in pfiles]
@@ -195,7 +203,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
                                   (read_png(f) for f in pfiles), batch=batch)
             layout.probabilities.append(label)
     for pset in run.pseudo_labels_of(sequence_id):
-        frames, pfiles = _by_name(pset.files, frame_of)
+        frames, pfiles = _by_name(pset.files, frame_of, sequence_id)
         hard: list[tuple[int, np.ndarray]] = []
         soft: list[tuple[int, np.ndarray]] = []
         for f, path in zip(frames, pfiles, strict=True):

@@ -150,3 +150,9 @@ def test_a_run_of_another_dataset_or_unknown_frames_is_refused(world: World,
     with pytest.raises(IvosError, match="frame 99 is not a frame") as exc:
         write_recording(world.index, tmp_path / "g.rrd", None, [world.run_dir])
     assert "scores.parquet" in str(exc.value)
+    (world.run_dir / "scores.parquet").unlink()
+    stray = world.run_dir / "predictions" / TASK / "frame_0007.png"
+    stray.write_bytes((world.run_dir / "predictions" / TASK / "000001.png").read_bytes())
+    with pytest.raises(IvosError, match="no frame named 'frame_0007'") as exc:
+        write_recording(world.index, tmp_path / "h.rrd", None, [world.run_dir])
+    assert str(stray) in str(exc.value)
