@@ -179,6 +179,8 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                 bar.update(1)
         else:
             ctx = _pool_context()
+            import ivos_bench.masks  # noqa: F401  (imported once here, shared by forked workers)
+
             if ctx.get_start_method() != "fork":
                 init = (str(idx.path), *init[1:])
             with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx,

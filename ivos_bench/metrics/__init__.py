@@ -11,6 +11,7 @@ from ivos_bench.metrics.boundary import (
     bound_radius,
     boundary_f,
     boundary_prf,
+    disk_kernel,
     score_masks,
     seg2bmap,
 )
@@ -25,6 +26,7 @@ __all__ = [
     "boundary_f",
     "boundary_prf",
     "decay_bins",
+    "disk_kernel",
     "jaccard",
     "prediction_labels",
     "region_precision_recall",

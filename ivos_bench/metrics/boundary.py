@@ -57,10 +57,12 @@ def bound_radius(height: int, width: int, bound_th: float = 0.008) -> float:
 
 
 @lru_cache(maxsize=16)
-def _disk(radius: float) -> NDArray[np.uint8]:
-    from skimage.morphology import disk
-
-    return np.ascontiguousarray(disk(radius).astype(np.uint8))
+def disk_kernel(radius: float) -> NDArray[np.uint8]:
+    """skimage ``morphology.disk(radius)`` for a whole radius: (2r+1)^2, 1 where
+    dx^2 + dy^2 <= r^2 (tests check equality; importing skimage costs ~1 s per process)."""
+    r = int(radius)
+    offsets = np.arange(-r, r + 1)
+    return (offsets[:, None] ** 2 + offsets[None, :] ** 2 <= r * r).astype(np.uint8)
 
 
 def seg2bmap(seg: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -87,7 +89,7 @@ def _prf(fg_b: NDArray[np.bool_], gt_b: NDArray[np.bool_], radius: float
     elif n_fg == 0 and n_gt == 0:
         precision, recall = 1.0, 1.0
     else:
-        kernel = _disk(radius)
+        kernel = disk_kernel(radius)
         fg_dil = cv2.dilate(fg_b.view(np.uint8), kernel)
         gt_dil = cv2.dilate(gt_b.view(np.uint8), kernel)
         precision = np.count_nonzero(fg_b & gt_dil.view(bool)) / n_fg

@@ -26,6 +26,7 @@ from ivos_bench.metrics import (
     boundary_f,
     boundary_prf,
     decay_bins,
+    disk_kernel,
     jaccard,
     score_masks,
     seg2bmap,
@@ -137,6 +138,11 @@ def test_void_pixels_are_removed_from_both_masks() -> None:
     void = np.array([[0, 0, 1, 0]], bool)
     assert jaccard(gt, pred, void) == pytest.approx(0.5, abs=TOL)
     assert jaccard(gt, pred) == pytest.approx(1 / 3, abs=TOL)
+
+
+def test_disk_kernel_is_skimage_disk() -> None:
+    for r in range(1, 31):
+        assert np.array_equal(disk_kernel(float(r)), disk(r).astype(np.uint8)), r
 
 
 def test_radius_and_disk_follow_davis() -> None:
