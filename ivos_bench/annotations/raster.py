@@ -37,16 +37,6 @@ def _first_center_at_or_after(v: np.ndarray) -> np.ndarray:
     return np.where(k + 0.5 < v, k + 1, k)
 
 
-def _first_center_scalar(v: float) -> int:
-    """Scalar :func:`_first_center_at_or_after`."""
-    k = math.ceil(v - 0.5)
-    if k - 0.5 >= v:
-        k -= 1
-    elif k + 0.5 < v:
-        k += 1
-    return k
-
-
 def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     """bool (height, width) mask of the polygon ``points_xy`` (N, 2 x/y, pixels, not
     closed: the last vertex joins the first) under the even-odd pixel-centre rule above.
@@ -67,18 +57,21 @@ def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     x1, y1 = np.empty_like(x0), np.empty_like(y0)  # the next vertex (np.roll is slower)
     x1[:-1], x1[-1] = x0[1:], x0[0]
     y1[:-1], y1[-1] = y0[1:], y0[0]
-    r0 = max(0, _first_center_scalar(float(y0.min())))
-    r1 = min(height, _first_center_scalar(float(y0.max())))  # exclusive
-    if r0 >= r1:
+    # edge i crosses the centre lines of rows [first(min y), first(max y)), exactly the
+    # rows where (y0 <= r + 0.5) != (y1 <= r + 0.5)
+    rows_lo = np.clip(_first_center_at_or_after(np.minimum(y0, y1)), 0, height).astype(np.intp)
+    rows_hi = np.clip(_first_center_at_or_after(np.maximum(y0, y1)), 0, height).astype(np.intp)
+    counts = rows_hi - rows_lo
+    total = int(counts.sum())
+    if total == 0:
         return mask
-    yc = np.arange(r0, r1, dtype=np.float64) + 0.5
-    crosses = (y0[:, None] <= yc) != (y1[:, None] <= yc)
-    e, r = np.nonzero(crosses)
-    if e.size == 0:
-        return mask
-    y = yc[r]
-    xe = x0[e]
-    xc = xe + (y - y0[e]) * (x1[e] - xe) / (y1[e] - y0[e])
+    e = np.repeat(np.arange(len(pts)), counts)
+    r = rows_lo[e] + (np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts))
+    r0, r1 = int(r.min()), int(r.max()) + 1
+    y = r + 0.5
+    xe, ye = x0[e], y0[e]
+    xc = xe + (y - ye) * (x1[e] - xe) / (y1[e] - ye)
+    r -= r0
     order = np.lexsort((xc, r))
     rs, xs = r[order], xc[order]
     # each row has an even number of crossings; inside = [x1, x2) U [x3, x4) ...
