@@ -69,6 +69,39 @@ def reference_ms(idx: object, sequences: list[str], frames: int) -> float:
     return 1e3 * (time.perf_counter() - t0) / (len(sequences) * frames)
 
 
+def components_ms(idx: object, seq: str, frames: int, repeat: int = 5) -> dict[str, float]:
+    """Per-frame cost of each step of the harness for one frame, min over ``repeat``
+    passes (the least disturbed estimate on a loaded machine), serial, one thread."""
+    from ivos_bench.harness.encode import encode_label_png
+    from ivos_bench.harness.units import _EvalChunk, _score, validate
+
+    best: dict[str, float] = {}
+
+    def note(key: str, t0: float) -> float:
+        t1 = time.perf_counter()
+        best[key] = min(best.get(key, 1e9), 1e3 * (t1 - t0))
+        return t1
+
+    for _ in range(repeat):
+        fgs = {}
+        for i in range(frames):
+            t = time.perf_counter()
+            image = idx.image(seq, i)  # type: ignore[attr-defined]
+            t = note("read frame (idx.image)", t)
+            out = validate(np.ones(image.shape[:2], np.float32), image.shape[:2])
+            t = note("validate output (float32)", t)
+            encode_label_png(out.fg.view(np.uint8))
+            note("encode prediction PNG", t)
+            fgs[i] = out.fg
+        t0 = time.perf_counter()
+        _score(idx, _EvalChunk(seq, tuple(fgs), (1,), "val"), fgs)
+        per = 1e3 * (time.perf_counter() - t0) / frames
+        best["score (idx.mask + J/F, chunked)"] = min(best.get("score (idx.mask + J/F, chunked)",
+                                                               1e9), per)
+    best["sum"] = sum(best.values())
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sequences", type=int, default=4)
@@ -114,6 +147,9 @@ def main() -> None:
                 s = io.StringIO()
                 pstats.Stats(profiler, stream=s).sort_stats("tottime").print_stats(15)
                 print(s.getvalue())
+        parts = components_ms(idx, seqs[0], min(args.frames, 30))
+        for key, value in parts.items():
+            print(f"  {key:32s} {value:6.2f} ms/frame")
         best = min(rows, key=lambda x: x["overhead"])
         med = statistics.median(x["overhead"] for x in rows)
         ratio = statistics.median(x["overhead"] / x["reads"] for x in rows)

@@ -300,44 +300,49 @@ def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
 
 
 class _Post:
-    """Encodes and scores the scored frames on a helper thread, in submission order, so
-    that the segmenter does not wait for it; at most ``_IN_FLIGHT`` frames are pending."""
+    """Encodes (one helper thread) and scores (another) the scored frames, each in
+    submission order, so that the segmenter does not wait for them; at most
+    ``_IN_FLIGHT`` frames are pending. Files and scores come out in frame order."""
 
     def __init__(self, idx: Any, task: UnitTask, result: UnitResult,
                  on_frame: Callable[[int], None] | None) -> None:
         self.idx, self.task, self.result, self.on_frame = idx, task, result, on_frame
-        self.pool = ThreadPoolExecutor(1, thread_name_prefix="ivos-post")
+        self.encoder = ThreadPoolExecutor(1, thread_name_prefix="ivos-encode")
+        self.scorer = ThreadPoolExecutor(1, thread_name_prefix="ivos-score")
         self.pending: deque[Future[None]] = deque()
         self.chunk: dict[int, NDArray[Any]] = {}
 
-    def _submit(self, fn: Callable[..., None], *args: Any) -> None:
-        while len(self.pending) >= _IN_FLIGHT:
+    def _submit(self, pool: ThreadPoolExecutor, fn: Callable[..., None], *args: Any) -> None:
+        while len(self.pending) >= 2 * _IN_FLIGHT:
             self.pending.popleft().result()
-        self.pending.append(self.pool.submit(fn, *args))
+        self.pending.append(pool.submit(fn, *args))
 
     def frame(self, ev: Any, i: int, name: str, out: Output, label: int, merge: bool) -> None:
         # q now: out.arr may be the segmenter's buffer, reused for its next frame
         q = out.q() if merge or self.task.save_probabilities else None
-        self._submit(self._frame, ev, i, name, out.fg, q, label, merge)
+        self._submit(self.encoder, self._encode, ev.sequence_id, name, out.fg, q, label, merge)
+        self._submit(self.scorer, self._score, ev, i, out.fg, label)
 
     def end_evaluation(self, ev: Any) -> None:
-        self._submit(self._flush, ev)
+        self._submit(self.scorer, self._flush, ev)
 
-    def _frame(self, ev: Any, i: int, name: str, fg: NDArray[np.bool_],
-               q: NDArray[np.uint8] | None, label: int, merge: bool) -> None:
-        seq, task = ev.sequence_id, self.task
-        labels = fg.view(np.uint8) if label == 1 else fg.view(np.uint8) * np.uint8(label)
+    def _encode(self, seq: str, name: str, fg: NDArray[np.bool_], q: NDArray[np.uint8] | None,
+                label: int, merge: bool) -> None:
+        task = self.task
         if merge:
             assert q is not None
             self.result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
                                       encode_grey_png(q)))
         else:
+            labels = fg.view(np.uint8) if label == 1 else fg.view(np.uint8) * np.uint8(label)
             self.result.files.append((f"predictions/{seq}/{name}.png", encode_label_png(labels)))
         if q is not None and task.save_probabilities:
             self.result.files.append((f"probabilities/{seq}/{label}/{name}.png",
                                       encode_grey_png(q)))
+
+    def _score(self, ev: Any, i: int, fg: NDArray[np.bool_], label: int) -> None:
         # one scored object: the boolean map (no id check needed); else the label map
-        self.chunk[i] = fg if len(ev.object_ids) == 1 else labels
+        self.chunk[i] = fg if len(ev.object_ids) == 1 else fg.view(np.uint8) * np.uint8(label)
         if len(self.chunk) >= _SCORE_CHUNK:
             self._flush(ev)
         self.result.frames += 1
@@ -350,12 +355,16 @@ class _Post:
             self.chunk = {}
 
     def finish(self) -> None:
-        """Wait for everything; re-raises the first error of the helper thread."""
+        """Wait for everything; re-raises the first error of a helper thread."""
         try:
             while self.pending:
                 self.pending.popleft().result()
         finally:
-            self.pool.shutdown(wait=True, cancel_futures=True)
+            self.close()
+
+    def close(self) -> None:
+        self.encoder.shutdown(wait=True, cancel_futures=True)
+        self.scorer.shutdown(wait=True, cancel_futures=True)
 
 
 def execute_unit(task: UnitTask, idx: Any = None,
@@ -454,7 +463,7 @@ def execute_unit(task: UnitTask, idx: Any = None,
     finally:
         reader.shutdown(wait=True, cancel_futures=True)
         if post is not None:
-            post.pool.shutdown(wait=True, cancel_futures=True)
+            post.close()
         shutil.rmtree(work_dir, ignore_errors=True)
     wall = time.perf_counter() - t_start
     seg_s = float(sum(clock.per_frame))
