@@ -101,12 +101,17 @@ def instance_class_id(instance: str) -> int:
     return _UNKNOWN_INSTANCE_BASE + _crc(instance) % _UNKNOWN_INSTANCE_SPAN
 
 
+def _name(value: object) -> str | None:
+    return value if isinstance(value, str) and value else None
+
+
 def object_class_id(instance: str | None, category: str | None, role: str | None,
                     object_id: int | None = None) -> int:
     """The class of an annotated object: its instance, else its category; an unnamed
     ``human`` or ``distractor`` gets its role's id; any other unnamed object its label
     value's id ``20 + object_id`` (so DAVIS objects 1, 2 differ), else the role ``object``,
-    else :data:`FOREGROUND`."""
+    else :data:`FOREGROUND`. Missing values may be None, "" or NaN (pandas)."""
+    instance, category, role = _name(instance), _name(category), _name(role)
     if instance:
         return instance_class_id(instance)
     if category:

@@ -13,6 +13,8 @@ import pandas as pd
 import pytest
 import rerun as rr
 from conftest import TASK, TEACH, World, blob, read_rrd
+from hypothesis import given
+from hypothesis import strategies as st
 from PIL import Image
 
 from ivos_bench.errors import IvosError
@@ -21,6 +23,7 @@ from ivos_bench.viz import paths, write_recording
 from ivos_bench.viz.log import SequenceTimeline
 from ivos_bench.viz.regions_table import ELLIPSE_VERTICES, region_polygons
 from ivos_bench.viz.robot_table import log_trajectory_table
+from ivos_bench.viz.sequence import ObjectClasses, _apply_lut
 from ivos_bench.viz.series import log_scores
 
 RUN = "motadapt-run"
@@ -156,3 +159,29 @@ def test_a_run_of_another_dataset_or_unknown_frames_is_refused(world: World,
     with pytest.raises(IvosError, match="no frame named 'frame_0007'") as exc:
         write_recording(world.index, tmp_path / "h.rrd", None, [world.run_dir])
     assert str(stray) in str(exc.value)
+
+
+@st.composite
+def _objects_and_labels(draw: st.DrawFn) -> tuple[pd.DataFrame, np.ndarray]:
+    n = draw(st.integers(1, 6))
+    rows = [dict(object_id=i,
+                 instance=draw(st.sampled_from([None, f"mug{i}", f"thing{i}"])),
+                 category=draw(st.sampled_from([None, "mug", "widget"])),
+                 role=draw(st.sampled_from([None, "object", "human", "distractor"])))
+            for i in range(1, n + 1)]
+    values = draw(st.lists(st.sampled_from([0, 255, *range(1, n + 1)]), min_size=12,
+                           max_size=12))
+    return pd.DataFrame(rows), np.array(values, np.uint8).reshape(3, 4)
+
+
+@given(_objects_and_labels())
+def test_ground_truth_pixels_take_their_objects_class(case: tuple[pd.DataFrame, np.ndarray]
+                                                      ) -> None:
+    objects, labels = case
+    oc = ObjectClasses(objects)
+    got = _apply_lut(oc.lut(void_value=255), labels, "x")
+    by_id = {int(r["object_id"]): C.object_class_id(r["instance"], r["category"], r["role"],
+                                                    int(r["object_id"]))
+             for r in objects.to_dict("records")}
+    for v, cid in zip(labels.ravel().tolist(), got.ravel().tolist(), strict=True):
+        assert cid == {0: C.BACKGROUND, 255: C.VOID}.get(v, by_id.get(v))
