@@ -72,7 +72,11 @@ def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     xe, ye = x0[e], y0[e]
     xc = xe + (y - ye) * (x1[e] - xe) / (y1[e] - ye)
     r -= r0
-    order = np.lexsort((xc, r))
+    if r1 - r0 < 2**15:  # sort by x, then stably by row: numpy radix-sorts int16 keys
+        order = np.argsort(xc)
+        order = order[np.argsort(r[order].astype(np.int16), kind="stable")]
+    else:
+        order = np.lexsort((xc, r))
     rs, xs = r[order], xc[order]
     # each row has an even number of crossings; inside = [x1, x2) U [x3, x4) ...
     # (clipping to [-1, width + 1] keeps every comparison with centres in 0.5..width-0.5)

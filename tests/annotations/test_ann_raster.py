@@ -154,3 +154,21 @@ def test_shapes_without_area_are_refused(kind):
     with pytest.raises(IvosError, match="no area"):
         shape_mask(Shape(kind, np.array([[1.0, 1.0], [4.0, 4.0], [1.0, 4.0]]),
                          {"cx": 1.0, "cy": 1.0}), 8, 8)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_many_vertex_polygons_match_the_rule(seed):
+    # hundreds of vertices, spiky and self-intersecting, reaching off a 60x80 image
+    rng = np.random.default_rng(seed)
+    pts = np.round(rng.uniform(-10, 90, (300, 2)) * 4) / 4
+    h, w = 60, 80
+    expect = np.zeros((h, w), dtype=bool)
+    n = len(pts)
+    for r in range(h):
+        py = r + 0.5
+        xs = [x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+              for (x0, y0), (x1, y1) in ((pts[i], pts[(i + 1) % n]) for i in range(n))
+              if (y0 <= py) != (y1 <= py)]
+        for c in range(w):
+            expect[r, c] = sum((c + 0.5) < x for x in xs) % 2 == 1
+    np.testing.assert_array_equal(polygon_mask(pts, h, w), expect)
