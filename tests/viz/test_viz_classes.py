@@ -5,7 +5,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ivos_bench.viz import classes as C
@@ -39,6 +39,7 @@ def test_every_ivos_instance_is_distinct() -> None:
     assert len(ids) == len(C.CATEGORIES) * 9
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(names)
 def test_unknown_instances_stay_out_of_reserved_ranges(name: str) -> None:
     cid = C.instance_class_id(name)
@@ -50,12 +51,14 @@ def test_unknown_instances_stay_out_of_reserved_ranges(name: str) -> None:
         assert 2300 <= cid <= 65535
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(names)
 def test_unknown_categories_stay_in_their_range(name: str) -> None:
     cid = C.category_class_id(name)
     assert (101 <= cid <= 112) if name in C.CATEGORIES else (200 <= cid < 1000)
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(st.lists(names, max_size=8), st.lists(names, max_size=4))
 def test_class_table_is_sorted_unique_and_order_free(instances: list[str],
                                                       categories: list[str]) -> None:

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 import rerun as rr
 from conftest import TASK, TEACH, World, blob, read_rrd
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
@@ -174,6 +174,7 @@ def _objects_and_labels(draw: st.DrawFn) -> tuple[pd.DataFrame, np.ndarray]:
     return pd.DataFrame(rows), np.array(values, np.uint8).reshape(3, 4)
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(_objects_and_labels())
 def test_ground_truth_pixels_take_their_objects_class(case: tuple[pd.DataFrame, np.ndarray]
                                                       ) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from conftest import blob, read_rrd
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ivos_bench.errors import IvosError
@@ -26,6 +26,7 @@ def _close(rec: rr.RecordingStream) -> None:
     rec.disconnect()
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(st.sets(st.integers(0, 40), max_size=41), st.integers(1, 41))
 def test_gaps_after_are_the_first_unlogged_frame_of_each_hole(logged: set[int], n: int) -> None:
     tl = L.SequenceTimeline.from_fps(n, 10.0)
@@ -34,6 +35,7 @@ def test_gaps_after_are_the_first_unlogged_frame_of_each_hole(logged: set[int], 
     assert gaps == expected
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(st.lists(st.floats(-1.0, 5.0, allow_nan=False), max_size=20))
 def test_nearest_frames_minimise_the_time_distance(times: list[float]) -> None:
     tl = L.SequenceTimeline.from_fps(30, 7.0, start_s=0.25)
@@ -54,6 +56,7 @@ def test_timeline_refuses_unknown_frames_and_bad_input() -> None:
         L.SequenceTimeline.from_fps(3, 0.0)
 
 
+@settings(deadline=None)  # a loaded 2-core CI machine must not fail on timing
 @given(st.one_of(
     st.floats(0.0, 1.0).map(lambda v: np.full((2, 3), v, np.float32)),
     st.integers(0, 65535).map(lambda v: np.full((2, 3), v, np.uint16))))
