@@ -75,6 +75,15 @@ def test_raw_polygons_rasterize_to_the_rendered_pixels_on_every_frame(tiny_world
     assert checked > 50
 
 
+def test_raw_world_passes_the_validator_without_errors(tiny_worlds) -> None:
+    from ivos_bench.annotations.validate import validate_path
+
+    problems = validate_path(tiny_worlds["raw"])
+    assert [p for p in problems if p.severity == "error"] == []
+    # bridges and pixel pinch points make outlines touch themselves: warnings by design
+    assert {p.code for p in problems} <= {"self-touching"}
+
+
 def test_release_masks_are_the_rendered_pixels(tiny_worlds) -> None:
     root = tiny_worlds["release"]
     raw = tiny_worlds["raw"]

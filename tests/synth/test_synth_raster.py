@@ -57,3 +57,28 @@ def test_hole_is_bridged_into_one_polygon_that_leaves_the_hole_out() -> None:
     # vertices lie on pixel corners except the bridge's off-lattice detour points
     on_lattice = np.all(poly == np.round(poly), axis=1)
     assert on_lattice.sum() >= len(poly) - 2
+
+
+def _proper_crossing(p: np.ndarray) -> bool:
+    a, b = p, np.roll(p, -1, axis=0)
+
+    def orient(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        return np.sign((v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1])
+                       - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0]))
+
+    for i in range(len(p)):
+        d1, d2 = orient(a[i], b[i], a), orient(a[i], b[i], b)
+        d3, d4 = orient(a, b, a[i]), orient(a, b, b[i])
+        if np.any((d1 * d2 < 0) & (d3 * d4 < 0)):
+            return True
+    return False
+
+
+@settings(max_examples=150, deadline=None)
+@given(masks)
+def test_bridges_never_cross_an_edge(mask: np.ndarray) -> None:
+    """The joined polygon may touch itself (bridges, pinch points) but never crosses
+    itself: VIA validators call a crossing polygon an error."""
+    poly = mask_polygon(mask)
+    if poly is not None:
+        assert not _proper_crossing(poly)
