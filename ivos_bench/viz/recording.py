@@ -122,8 +122,12 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     ids = select_sequences(idx, selection, run_list, run_sequences)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
                              send_properties=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
+    except OSError as exc:
+        raise IvosError(f"cannot write the recording here: {exc.strerror or exc}",
+                        file=out) from exc
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -133,6 +137,8 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
         log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
         rec.flush()
         rec.disconnect()
+        if os.path.getsize(tmp) == 0:  # the file sink reports its failures only in its log
+            raise IvosError("rerun wrote nothing (is the disk full?)", file=out)
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(Exception):

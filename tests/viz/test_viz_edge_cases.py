@@ -186,3 +186,11 @@ def test_ground_truth_pixels_take_their_objects_class(case: tuple[pd.DataFrame, 
              for r in objects.to_dict("records")}
     for v, cid in zip(labels.ravel().tolist(), got.ravel().tolist(), strict=True):
         assert cid == {0: C.BACKGROUND, 255: C.VOID}.get(v, by_id.get(v))
+
+
+def test_an_unwritable_destination_is_a_located_error(world: World, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(IvosError, match="cannot write the recording") as exc:
+        write_recording(world.index, blocker / "x.rrd", None)
+    assert str(blocker / "x.rrd") in str(exc.value)
