@@ -453,6 +453,7 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
                     entry.update({k: prev.get(k) for k in ("status", "worker", "timings",
                                                            "peak_rss_mib")})
             new["created_utc"] = old.get("created_utc", new["created_utc"])
+            new["_wall"] = float((old.get("summary") or {}).get("wall_s") or 0.0)
             new["options"]["save_probabilities"] = bool(
                 old.get("options", {}).get("save_probabilities", save_probabilities))
             new["options"]["save_pseudo_labels"] = bool(
