@@ -69,6 +69,13 @@ def make_dataset(root: Path, results: Path, sequences: int, frames: int, seed: i
     return sequences * frames
 
 
+def _children_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sequences", type=int, default=8)
@@ -111,19 +118,22 @@ def main() -> None:
                  "part: metrics (score_label_maps)": metrics}
         frames_ref: pd.DataFrame | None = None
         cpu: list[float] = []
+        cpu_workers: list[float] = []
         for _ in range(args.repeat):
             for name, fn in parts.items():
                 t0 = time.perf_counter()
                 fn()
                 timings[name].append(time.perf_counter() - t0)
             for w in (1, 2):
-                t0, c0 = time.perf_counter(), time.process_time()
+                t0, c0, k0 = time.perf_counter(), time.process_time(), _children_cpu()
                 res = evaluate_results(idx, d / "results", "unsupervised", workers=w,
                                        progress=False)
                 timings[f"evaluate, {w} worker{'s' if w > 1 else ''}"].append(
                     time.perf_counter() - t0)
                 if w == 1:  # CPU seconds of the serial run: what one free core would take
                     cpu.append(time.process_time() - c0)
+                else:  # CPU seconds of the (joined) worker processes
+                    cpu_workers.append(_children_cpu() - k0)
                 scored = res.per_frame()
                 if frames_ref is None:
                     frames_ref = scored
@@ -139,6 +149,9 @@ def main() -> None:
         c = statistics.median(cpu)
         print(f"| evaluate, 1 worker, CPU time of the process | {c:.2f} | {n / c:.0f} per "
               f"CPU-second (x2 = {2 * n / c:.0f} frames/s on 2 free cores) |")
+        c2 = statistics.median(cpu_workers)
+        print(f"| evaluate, 2 workers, CPU time of both workers | {c2:.2f} | "
+              f"{2 * n / c2:.0f} frames/s on 2 free cores |")
 
 
 if __name__ == "__main__":
