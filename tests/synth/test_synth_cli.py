@@ -52,3 +52,16 @@ def test_demo_generates_into_the_cache_once(tmp_path: Path, monkeypatch,
     assert (base / "raw" / "dataset.json").exists() and (base / "davis" / "JPEGImages").is_dir()
     code, stdout, _ = _run(["demo"], capsys)
     assert code == 0 and stdout.count("(cached)") == 2 and len(calls) == 2
+
+
+def test_synth_passes_the_via_options_through(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    from ivos_bench.annotations import read_via
+
+    out = tmp_path / "raw"
+    code, stdout, _ = _run(["synth", str(out), "--preset", "tiny", "--via-version", "3",
+                            "--via-format", "csv"], capsys)
+    assert code == 0 and "raw layout" in stdout
+    files = sorted(out.rglob("annotations.*"))
+    assert files and all(f.name == "annotations.csv" for f in files)
+    assert read_via(files[0]).version == 3
