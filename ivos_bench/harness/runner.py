@@ -28,7 +28,14 @@ from ivos_bench.harness.discovery import ResolvedSegmenter, resolve
 from ivos_bench.harness.encode import decode_png, encode_label_png
 from ivos_bench.harness.executors import make_executor
 from ivos_bench.harness.params import build_config, config_to_json
-from ivos_bench.harness.units import FOREGROUND_Q, UnitResult, UnitTask, unit_seed
+from ivos_bench.harness.units import (
+    FOREGROUND_Q,
+    UnitResult,
+    UnitTask,
+    prediction_labels_of,
+    staging_path,
+    unit_seed,
+)
 from ivos_bench.segmenter import PROTOCOLS
 
 RUN_SCHEMA = "ivos-bench-run"
@@ -86,25 +93,6 @@ def _as_selection(selection: Any) -> Any:
     if isinstance(selection, Mapping):
         return Selection.from_mapping(selection)
     raise IvosError(f"selection must be a Selection or a mapping, got {type(selection).__name__}")
-
-
-def per_object_units(units: Sequence[Any]) -> list[Any]:
-    """Split each mask-given unit that scores several objects into one unit per object:
-    a segmenter segments one object, so in ``semi-supervised`` each object is taught with
-    its own first-frame mask and the per-object predictions are merged (docs/runs.md)."""
-    import dataclasses
-
-    out: list[Any] = []
-    for u in units:
-        ids = sorted({int(o) for e in u.evaluations for o in e.object_ids})
-        if not u.masks_given or u.instance is not None or len(ids) < 2:
-            out.append(u)
-            continue
-        for oid in ids:
-            evals = [dataclasses.replace(e, object_ids=(oid,)) for e in u.evaluations
-                     if oid in {int(o) for o in e.object_ids}]
-            out.append(dataclasses.replace(u, evaluations=evals))
-    return out
 
 
 def _unit_ids(units: Sequence[Any]) -> list[str]:
@@ -283,7 +271,7 @@ class _Run:
         write_text(self.dir / "run.json", json.dumps(public, indent=2, sort_keys=True) + "\n")
 
     def _sequence_state(self, seq: str) -> dict[str, Any]:
-        ords = [o for o, _ in self.coverage[seq]]
+        ords = sorted({o for o, _ in self.coverage[seq]})
         states = [self.run["units"][o]["status"] for o in ords]
         status = "pending" if "pending" in states else "partial" if "failed" in states else "done"
         frames = 0
@@ -342,14 +330,14 @@ def merge_sequence(run_dir: Path, seq: str, units: Sequence[tuple[int, int]]) ->
     ties -> lower object id. Returns the number of frames written."""
     order = sorted(units, key=lambda t: (t[1], t[0]))
     names: set[str] = set()
-    for o, _ in order:
-        folder = run_dir / "units" / str(o) / "staging" / seq
+    for o, label in order:
+        folder = (run_dir / staging_path(o, label, seq, "x")).parent
         if folder.is_dir():
             names.update(p.stem for p in folder.iterdir() if p.suffix == ".png")
     for name in sorted(names):
         best = labels = None
         for o, label in order:
-            path = run_dir / "units" / str(o) / "staging" / seq / f"{name}.png"
+            path = run_dir / staging_path(o, label, seq, name)
             if not path.is_file():
                 continue
             q = decode_png(path.read_bytes())
@@ -414,7 +402,7 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
         from ivos_bench.index.protocols import plan
 
         units = plan(idx, protocol, sel)
-    units = per_object_units(list(units))
+    units = list(units)
     if not units:
         raise IvosError(f"the {protocol} protocol has nothing to run on selection "
                         f"{sel.describe()}", file=index_path)
@@ -461,9 +449,8 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
         run_dir.mkdir(parents=True, exist_ok=True)
         coverage: dict[str, list[tuple[int, int]]] = {}
         for i, u in enumerate(units):
-            for ev in u.evaluations:
-                ids = sorted(int(o) for o in ev.object_ids)
-                coverage.setdefault(ev.sequence_id, []).append((i, ids[0] if ids else 1))
+            for seq, label in prediction_labels_of(u):
+                coverage.setdefault(seq, []).append((i, label))
         merge = frozenset(s for s, c in coverage.items() if len(c) > 1)
         state = _Run(run_dir, new, units, coverage)
         state.load_parts()

@@ -9,6 +9,7 @@ failure (the failure is in the result).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import os
 import random
@@ -299,6 +300,11 @@ def _run_sequence(seg: Segmenter, idx: Any, sequence_id: str, feed: list[int],
         raise OutputError(f"segment_video yielded {produced} results for {len(feed)} frames")
 
 
+def staging_path(ordinal: int, label: int, sequence_id: str, name: str) -> str:
+    """Where a unit's probability of object ``label`` waits for the merge (RUN_DIR-relative)."""
+    return f"units/{ordinal}/staging/{label}/{sequence_id}/{name}.png"
+
+
 class _Post:
     """Encodes (one helper thread) and scores (another) the scored frames, each in
     submission order, so that the segmenter does not wait for them; at most
@@ -331,7 +337,7 @@ class _Post:
         task = self.task
         if merge:
             assert q is not None
-            self.result.files.append((f"units/{task.ordinal}/staging/{seq}/{name}.png",
+            self.result.files.append((staging_path(task.ordinal, label, seq, name),
                                       encode_grey_png(q)))
         else:
             labels = fg.view(np.uint8) if label == 1 else fg.view(np.uint8) * np.uint8(label)
@@ -367,20 +373,38 @@ class _Post:
         self.scorer.shutdown(wait=True, cancel_futures=True)
 
 
+def taught_objects(unit: Any) -> list[int | None]:
+    """How a unit is taught: ``[None]`` once for the whole unit, or, for a mask-given unit
+    of several objects (``semi-supervised`` on a multi-object video), once per object id
+    with that object's own mask (a segmenter segments one object)."""
+    ids = sorted({int(o) for e in unit.evaluations for o in e.object_ids})
+    if unit.masks_given and unit.instance is None and len(ids) > 1:
+        return list(ids)
+    return [None]
+
+
+def prediction_labels_of(unit: Any) -> list[tuple[str, int]]:
+    """(sequence_id, label) of every prediction a unit makes, in order."""
+    out = []
+    for obj in taught_objects(unit):
+        for ev in unit.evaluations:
+            ids = sorted(int(o) for o in ev.object_ids)
+            if obj is None:
+                out.append((ev.sequence_id, ids[0] if ids else 1))
+            elif obj in ids:
+                out.append((ev.sequence_id, obj))
+    return out
+
+
 def execute_unit(task: UnitTask, idx: Any = None,
                  on_frame: Callable[[int], None] | None = None) -> UnitResult:
     """Run ``task``; ``idx`` (an open index) saves opening ``task.index_path``;
     ``on_frame(n)`` is called as frames are scored (progress)."""
-    from ivos_bench.harness.discovery import resolve
-    from ivos_bench.harness.params import build_config
-
     t_start = time.perf_counter()
     result = UnitResult(task.ordinal, "done", worker=f"{socket.gethostname()}:{os.getpid()}")
-    unit = task.unit
-    where: dict[str, Any] = {"sequence_id": unit.teach_sequence_id, "frame_index": None}
-    work_dir = tempfile.mkdtemp(prefix="ivos-unit-")
-    teach_s = 0.0
+    where: dict[str, Any] = {"sequence_id": task.unit.teach_sequence_id, "frame_index": None}
     clock = _Clock()
+    teach_s = [0.0]
     reader = ThreadPoolExecutor(1, thread_name_prefix="ivos-read")
     post: _Post | None = None
     try:
@@ -388,74 +412,14 @@ def execute_unit(task: UnitTask, idx: Any = None,
             idx = open_index_cached(task.index_path)
         _warm(idx)
         post = _Post(idx, task, result, on_frame)
-        resolved = resolve(task.spec, source_text=task.source_text)
-        cls = resolved.cls
-        config = build_config(cls.Config, task.params, cls.name or task.spec)
-        _seed_everything(task.seed)
-        seg = cls(config)
-        teach_seq = unit.teach_sequence_id
-        teach_frames = [int(i) for i in unit.teach_frames]
-        row = _sequence_row(idx, teach_seq)
-        images = [idx.image(teach_seq, i) for i in teach_frames]
-        masks = None
-        if unit.masks_given:
-            own = next((e.object_ids for e in unit.evaluations if e.sequence_id == teach_seq), None)
-            masks = [_object_mask(idx, teach_seq, i, unit.instance, own) for i in teach_frames]
-        extras: dict[str, Any] = {}
-        if cls.is_oracle:
-            eval_ids = {e.sequence_id: list(e.object_ids) for e in unit.evaluations}
-
-            def oracle(sequence_id: str, frame_index: int) -> NDArray[np.bool_]:
-                return _object_mask(idx, sequence_id, int(frame_index), unit.instance,
-                                    eval_ids.get(sequence_id))
-
-            extras[ORACLE_KEY] = oracle
-        category = row.get("category")
-        info = TeachInfo(protocol=task.protocol, sequence_id=teach_seq,
-                         frame_indices=tuple(teach_frames), instance=unit.instance,
-                         category=None if category is None else str(category),
-                         fps=float(row.get("fps") or 30.0), dataset=str(idx.info.name),
-                         seed=task.seed, work_dir=work_dir, extras=extras)
-        t0 = time.perf_counter()
-        seg.teach(images, masks, info)
-        teach_s = time.perf_counter() - t0
-        del images, masks
-        if task.save_pseudo_labels:
-            result.files += _pseudo_label_files(seg, idx, task, teach_seq, teach_frames)
-        for ev in unit.evaluations:
-            seq = ev.sequence_id
-            where = {"sequence_id": seq, "frame_index": None}
-            names = _names(idx, seq)
-            scored = sorted(int(i) for i in ev.frame_indices)
-            if not scored:
-                continue
-            object_ids = sorted(int(o) for o in ev.object_ids)
-            label = object_ids[0] if object_ids else 1
-            wanted = set(scored)
-            if seg.uses_video_context():
-                # teaching frames are not fed again unless the protocol scores them
-                skip = (set(teach_frames) - wanted) if seq == teach_seq else set()
-                feed = [i for i in sorted(names) if i <= scored[-1] and i not in skip]
-                missing = wanted - set(feed)
-                if missing:
-                    raise IvosError(f"scored frames {sorted(missing)[:5]} are not frames of "
-                                    f"sequence {seq}")
-            else:
-                feed = scored
-            merge = seq in task.merge_sequences
-            for i, shape, out in _run_sequence(seg, idx, seq, feed, clock, reader):
-                if i not in wanted:
-                    continue
-                where["frame_index"] = i
-                post.frame(ev, i, names[i], validate(out, shape), label, merge)
-            post.end_evaluation(ev)
+        for obj in taught_objects(task.unit):
+            _teach_and_segment(task, idx, obj, post, reader, clock, teach_s, result, where)
         post.finish()
     except Exception as exc:
         result.status = "failed"
         message = str(exc)
         if isinstance(exc, OutputError):
-            frame = where["frame_index"]
-            message = f"sequence {where['sequence_id']}, frame {frame}: {exc}"
+            message = f"sequence {where['sequence_id']}, frame {where['frame_index']}: {exc}"
         result.error = {"type": type(exc).__name__, "message": message,
                         "traceback": traceback.format_exc(), **where}
         result.files = []
@@ -464,20 +428,110 @@ def execute_unit(task: UnitTask, idx: Any = None,
         reader.shutdown(wait=True, cancel_futures=True)
         if post is not None:
             post.close()
-        shutil.rmtree(work_dir, ignore_errors=True)
     wall = time.perf_counter() - t_start
     seg_s = float(sum(clock.per_frame))
+    n = len(clock.per_frame)
     result.timings = {
-        "teach_s": round(teach_s, 6), "segment_s": round(seg_s, 6),
-        "frames": float(len(clock.per_frame)),
-        "segment_ms_mean": round(1e3 * seg_s / len(clock.per_frame), 4) if clock.per_frame else 0.0,
-        "segment_ms_max": round(1e3 * max(clock.per_frame), 4) if clock.per_frame else 0.0,
-        "harness_s": round(max(0.0, wall - teach_s - seg_s), 6), "wall_s": round(wall, 6)}
+        "teach_s": round(teach_s[0], 6), "segment_s": round(seg_s, 6), "frames": float(n),
+        "segment_ms_mean": round(1e3 * seg_s / n, 4) if n else 0.0,
+        "segment_ms_max": round(1e3 * max(clock.per_frame), 4) if n else 0.0,
+        "harness_s": round(max(0.0, wall - teach_s[0] - seg_s), 6), "wall_s": round(wall, 6)}
     result.peak_rss_mib = round(_peak_rss_mib(), 2)
     return result
 
 
-def _pseudo_label_files(seg: Segmenter, idx: Any, task: UnitTask, teach_seq: str,
+def _teach_and_segment(task: UnitTask, idx: Any, obj: int | None, post: _Post,
+                       reader: ThreadPoolExecutor, clock: _Clock, teach_s: list[float],
+                       result: UnitResult, where: dict[str, Any]) -> None:
+    """One fresh segmenter: teach it the unit (or its object ``obj``), segment every
+    evaluation (of ``obj``), hand the outputs to ``post``."""
+    from ivos_bench.harness.discovery import resolve
+    from ivos_bench.harness.params import build_config
+
+    unit = task.unit
+    cls = resolve(task.spec, source_text=task.source_text).cls
+    config = build_config(cls.Config, task.params, cls.name or task.spec)
+    seed = task.seed if obj is None else unit_seed(task.seed, f"object {obj}")
+    _seed_everything(seed)
+    seg = cls(config)
+    teach_seq = unit.teach_sequence_id
+    teach_frames = [int(i) for i in unit.teach_frames]
+    evaluations = [e for e in unit.evaluations
+                   if obj is None or obj in {int(o) for o in e.object_ids}]
+    where.update(sequence_id=teach_seq, frame_index=None)
+    row = _sequence_row(idx, teach_seq)
+    images = [idx.image(teach_seq, i) for i in teach_frames]
+    masks = None
+    if unit.masks_given:
+        own = [obj] if obj is not None else next(
+            (list(e.object_ids) for e in unit.evaluations if e.sequence_id == teach_seq), None)
+        masks = [_object_mask(idx, teach_seq, i, unit.instance, own) for i in teach_frames]
+    extras: dict[str, Any] = {}
+    if cls.is_oracle:
+        eval_ids = {e.sequence_id: [obj] if obj is not None else list(e.object_ids)
+                    for e in evaluations}
+
+        def oracle(sequence_id: str, frame_index: int) -> NDArray[np.bool_]:
+            return _object_mask(idx, sequence_id, int(frame_index), unit.instance,
+                                eval_ids.get(sequence_id))
+
+        extras[ORACLE_KEY] = oracle
+    category = row.get("category")
+    work_dir = tempfile.mkdtemp(prefix="ivos-unit-")
+    try:
+        info = TeachInfo(protocol=task.protocol, sequence_id=teach_seq,
+                         frame_indices=tuple(teach_frames), instance=unit.instance,
+                         category=None if category is None else str(category),
+                         fps=float(row.get("fps") or 30.0), dataset=str(idx.info.name),
+                         seed=seed, work_dir=work_dir, extras=extras)
+        t0 = time.perf_counter()
+        seg.teach(images, masks, info)
+        teach_s[0] += time.perf_counter() - t0
+        del images, masks
+        if task.save_pseudo_labels:
+            sub = task.unit_id if obj is None else f"{task.unit_id}/{obj}"
+            result.files += _pseudo_label_files(seg, idx, sub, teach_seq, teach_frames)
+        for ev in evaluations:
+            if obj is not None:
+                ev = dataclasses.replace(ev, object_ids=(obj,))
+            _segment_evaluation(task, idx, seg, ev, teach_seq, teach_frames, post, reader,
+                                clock, where)
+    finally:
+        shutil.rmtree(work_dir, ignore_errors=True)
+
+
+def _segment_evaluation(task: UnitTask, idx: Any, seg: Segmenter, ev: Any, teach_seq: str,
+                        teach_frames: list[int], post: _Post, reader: ThreadPoolExecutor,
+                        clock: _Clock, where: dict[str, Any]) -> None:
+    seq = ev.sequence_id
+    where.update(sequence_id=seq, frame_index=None)
+    names = _names(idx, seq)
+    scored = sorted(int(i) for i in ev.frame_indices)
+    if not scored:
+        return
+    object_ids = sorted(int(o) for o in ev.object_ids)
+    label = object_ids[0] if object_ids else 1
+    wanted = set(scored)
+    if seg.uses_video_context():
+        # teaching frames are not fed again unless the protocol scores them
+        skip = (set(teach_frames) - wanted) if seq == teach_seq else set()
+        feed = [i for i in sorted(names) if i <= scored[-1] and i not in skip]
+        missing = wanted - set(feed)
+        if missing:
+            raise IvosError(f"scored frames {sorted(missing)[:5]} are not frames of "
+                            f"sequence {seq}")
+    else:
+        feed = scored
+    merge = seq in task.merge_sequences
+    for i, shape, out in _run_sequence(seg, idx, seq, feed, clock, reader):
+        if i not in wanted:
+            continue
+        where["frame_index"] = i
+        post.frame(ev, i, names[i], validate(out, shape), label, merge)
+    post.end_evaluation(ev)
+
+
+def _pseudo_label_files(seg: Segmenter, idx: Any, folder: str, teach_seq: str,
                         teach_frames: list[int]) -> list[tuple[str, bytes]]:
     labels = seg.pseudo_labels()
     if labels is None:
@@ -497,5 +551,5 @@ def _pseudo_label_files(seg: Segmenter, idx: Any, task: UnitTask, teach_seq: str
         if np.any((arr != 0) & (arr != 1) & (arr != 255)):
             raise OutputError(f"pseudo-label of teaching frame {i} has values other than "
                               "0, 1 and 255")
-        files.append((f"pseudo_labels/{task.unit_id}/{names[i]}.png", encode_grey_png(arr)))
+        files.append((f"pseudo_labels/{folder}/{names[i]}.png", encode_grey_png(arr)))
     return files

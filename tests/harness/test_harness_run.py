@@ -180,7 +180,9 @@ def test_semi_supervised_teaches_each_object_with_its_first_mask(davis_index: Pa
     result = run_segmenter(davis_index, plugin("MaskEcho"), "semi-supervised",
                            tmp_path / "run", progress=False)
     assert result.ok
-    assert [u["id"] for u in result.run["units"]] == ["blobs/1", "blobs/2", "single"]
+    # one unit per plan unit; the two-object video is taught once per object
+    assert [u["id"] for u in result.run["units"]] == ["blobs", "single"]
+    assert result.run["sequences"]["blobs"] == {"units": [0], "status": "done", "frames": 4}
     scores = result.scores
     assert sorted(set(scores["frame_index"])) == [1, 2, 3, 4]  # first given, last skipped
     # a 10x12 box that moved i px: J = 10 * (12 - i) / (10 * (12 + i))
