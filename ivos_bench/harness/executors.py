@@ -12,6 +12,7 @@ depend on where it runs.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import logging
 import multiprocessing
 import uuid
 from collections.abc import Callable, Iterator, Sequence
@@ -98,7 +99,8 @@ class DaskExecutor:
                 self.client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
             else:
                 self._cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1,
-                                             processes=True, dashboard_address=None)
+                                             processes=True, dashboard_address=None,
+                                             silence_logs=logging.ERROR)
                 self.client = Client(self._cluster)
         except OSError as exc:
             raise IvosError(f"cannot connect to the Dask scheduler at {address}: {exc}") from exc
