@@ -93,11 +93,11 @@ def score_sequence(idx: Any, evaluation: Any,
     for fi in frames:
         gt = np.asarray(idx.mask(seq, fi))
         source = None if sources is None else sources.get(fi)
+        where = None if source is not None else f"{seq}:{names[fi]}"  # in-memory predictions
         pred = predictions.get(fi)
         labels = (np.zeros(gt.shape, np.uint8) if pred is None
-                  else prediction_labels(pred, object_ids, allowed, source=source, frame=fi))
-        scores = score_label_maps(gt, labels, object_ids, bound_th, source=source,
-                                  frame=None if source is not None else f"{seq}:{fi}")
+                  else prediction_labels(pred, object_ids, allowed, source=source, frame=where))
+        scores = score_label_maps(gt, labels, object_ids, bound_th, source=source, frame=where)
         for k, s in zip(object_ids, scores, strict=True):
             rows["sequence_id"].append(seq)
             rows["split"].append(None if evaluation.split is None else str(evaluation.split))
