@@ -53,7 +53,9 @@ def run(index: str, spec: str, protocol: str, out_dir: str, workers: int, execut
                            force=force, save_probabilities=save_probabilities,
                            save_pseudo_labels=save_pseudo_labels, seed=seed,
                            log=lambda m: click.echo(m, err=True))
-    for row in result.per_split.to_dict(orient="records"):
+    if len(result.scores) == 0:
+        click.echo("no frames scored")
+    for row in result.per_split.to_dict(orient="records") if len(result.scores) else []:
         click.echo(f"{row['Split']}: mIoU {100 * row['mIoU']:.1f}  J&F {100 * row['J&F-Mean']:.1f}"
                    f"  ({row['Objects']} objects, {row['Frames']} frames)")
     click.echo(f"wrote {result.run_dir}")

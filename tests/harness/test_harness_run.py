@@ -233,3 +233,15 @@ def test_workers_give_byte_identical_results(release_index: Path, tmp_path: Path
     run_segmenter(release_index, plugin("SeededNoise"), "hri", tmp_path / "other",
                   progress=False, seed=8)
     assert files(tmp_path / "other") != files(tmp_path / "one")
+
+
+def test_custom_units_replace_the_plan(release_index: Path, tmp_path: Path) -> None:
+    from ivos_bench.index.protocols import Evaluation, TeachUnit
+
+    unit = TeachUnit("mug1", "Scale/mug1", (0,), False,
+                     [Evaluation("Scale/mug1", (3, 5), (1,), "scale")])
+    result = run_segmenter(release_index, "oracle", "hri", tmp_path / "run", units=[unit],
+                           progress=False)
+    assert result.ok and result.run["units"][0]["teach_frames"] == [0]
+    assert list(result.scores["frame_index"]) == [3, 5]
+    assert sorted(files(tmp_path / "run")) == ["Scale/mug1/00003.png", "Scale/mug1/00005.png"]
