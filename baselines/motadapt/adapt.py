@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -80,13 +81,42 @@ def teacher_probs(teacher: Teacher, frames: Sequence[np.ndarray], device: torch.
             for f, fl in zip(frames, flows, strict=True)]
 
 
+@dataclass(frozen=True)
+class Augment:
+    """Random similarity transform per frame and step: scale factor in ``[1/scale, scale]``,
+    rotation in ``[-degrees, degrees]``, shift up to ``shift`` of the frame size, mirror
+    with probability 0.5. Pixels moved in from outside the frame are ignored."""
+
+    scale: float = 1.3
+    degrees: float = 20.0
+    shift: float = 0.15
+
+
+def _warp(rng: np.random.Generator, aug: Augment, img: np.ndarray, tgt: np.ndarray,
+          val: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    h, w = img.shape[:2]
+    s = float(np.exp(rng.uniform(-np.log(aug.scale), np.log(aug.scale))))
+    angle = float(rng.uniform(-aug.degrees, aug.degrees))
+    m = np.asarray(cv2.getRotationMatrix2D((w / 2, h / 2), angle, s), np.float64)
+    m[:, 2] += rng.uniform(-aug.shift, aug.shift, 2) * (w, h)
+    if rng.random() < 0.5:
+        m = np.array([[-1, 0, w - 1], [0, 1, 0]], np.float64) @ np.vstack([m, [0, 0, 1]])
+    size, near = (w, h), cv2.INTER_NEAREST
+    img = cv2.warpAffine(img, m, size, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+    tgt = cv2.warpAffine(tgt, m, size, flags=near)
+    val = cv2.warpAffine(val.astype(np.uint8), m, size, flags=near, borderValue=0) > 0
+    return img, tgt, val
+
+
 def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence[np.ndarray],
                   valids: Sequence[np.ndarray], *, steps: int, lr: float, seed: int,
-                  device: torch.device, max_side: int = 0) -> tuple[Student, list[float]]:
+                  device: torch.device, max_side: int = 0,
+                  augment: Augment | None = None) -> tuple[Student, list[float]]:
     """A copy of ``base`` fine-tuned on ``frames`` against soft ``targets`` (float (H, W) in
     [0, 1]) where ``valids`` (bool (H, W)) holds: ``steps`` Adam steps of learning rate
-    ``lr`` on all frames at once, batch-norm statistics frozen. Returns the adapted
-    network (eval mode) and the loss before each step."""
+    ``lr`` on all frames at once, batch-norm statistics frozen; with ``augment``, each
+    step sees every frame under a fresh random transform (seeded by ``seed``). Returns
+    the adapted network (eval mode) and the loss before each step."""
     torch.manual_seed(seed)
     student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
@@ -102,9 +132,15 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     x = to_tensor(imgs, device)
     t = torch.from_numpy(tgt).to(device)
     v = torch.from_numpy(val).to(device)
+    rng = np.random.default_rng(seed)
     opt = torch.optim.Adam(student.parameters(), lr=lr)
     losses: list[float] = []
     for _ in range(steps):
+        if augment is not None:
+            warped = [_warp(rng, augment, i, a, b) for i, a, b in zip(imgs, tgt, val, strict=True)]
+            x = to_tensor([w[0] for w in warped], device)
+            t = torch.from_numpy(np.stack([w[1] for w in warped])).to(device)
+            v = torch.from_numpy(np.stack([w[2] for w in warped])).to(device)
         opt.zero_grad(set_to_none=True)
         loss = bootstrapped_bce(student(x), t, v)
         losses.append(float(loss.detach()))

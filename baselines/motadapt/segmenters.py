@@ -48,6 +48,7 @@ class MotAdaptConfig(BaselineConfig):
     teacher_weights: str = ""
     steps: int = 15
     lr: float = 0.0
+    augment: bool = True
     pos_threshold: float = 0.8
     erosion: int = 0
     neg_distance: float = 0.0
@@ -174,7 +175,7 @@ class _MotAdapt(_TorchSegmenter):
               info: TeachInfo | None = None) -> None:
         """Pseudo-label ``frames`` (consecutive, >= 2 for motion) with the teacher, humans
         removed, and adapt a fresh copy of the student on them."""
-        from baselines.motadapt.adapt import adapt_student, teacher_probs
+        from baselines.motadapt.adapt import Augment, adapt_student, teacher_probs
         from baselines.motadapt.pseudo import (
             PseudoParams,
             continuous_target,
@@ -209,7 +210,8 @@ class _MotAdapt(_TorchSegmenter):
             self._labels.append(labels)
         self._student, self.losses = adapt_student(
             self._base, frames, targets, valids, steps=self.config.steps, lr=self._lr(),
-            seed=info.seed, device=self._device, max_side=self.config.max_side)
+            seed=info.seed, device=self._device, max_side=self.config.max_side,
+            augment=Augment() if self.config.augment else None)
 
     def pseudo_labels(self) -> list[np.ndarray]:
         """The last teach's pseudo-labels, one uint8 (H, W) per teaching frame: 0 negative,

@@ -63,7 +63,7 @@ class TrainSettings:
     max_side: int = 320
     crop: int = 256
     checkpoint_every: int = 100
-    threads: int = 2
+    threads: int = 1
     flow_preset: str = "fast"
 
 

@@ -24,8 +24,9 @@ import click
               help="Frames are resized to at most this long side (px) for training.")
 @click.option("--crop", type=click.IntRange(min=16), default=256, show_default=True,
               help="Random crops of at most this many px a side.")
-@click.option("--threads", type=click.IntRange(min=1), default=2, show_default=True,
-              help="CPU threads (results are reproducible for the same thread count).")
+@click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
+              help="CPU threads (results are reproducible for the same thread count; "
+                   "1 is fastest on a shared machine).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=100,
               show_default=True, help="Steps between checkpoints.")
 @click.option("--resume", is_flag=True, help="Continue from OUT.ckpt.")

@@ -148,3 +148,30 @@ def test_registered_entry_points() -> None:
         assert issubclass(cls, Segmenter) and cls.name == name
         assert set(cls.protocols) == {"hri", "unsupervised"}
     assert pick_device("auto").type in ("cpu", "cuda")
+
+
+def test_augmented_adaptation_is_seeded_and_keeps_targets_aligned() -> None:
+    from baselines.motadapt.adapt import Augment, _warp
+
+    frames, masks = clip(2)
+    img = frames[0].copy()
+    img[..., 0] = masks[0] * 255  # the target drawn into the image itself
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        ones = np.ones((48, 64), bool)
+        wi, wt, wv = _warp(rng, Augment(), img, masks[0].astype(np.float32), ones)
+        agree = ((wi[..., 0] > 127) == (wt > 0.5))[wv]
+        assert agree.mean() > 0.95
+    torch.manual_seed(0)
+    base = Student(TINY).eval()
+    t = [m.astype(np.float32) for m in masks]
+    v = [np.ones(m.shape, bool) for m in masks]
+    a1, l1 = adapt_student(base, frames, t, v, steps=10, lr=1e-2, seed=4, device=CPU,
+                           augment=Augment())
+    a2, l2 = adapt_student(base, frames, t, v, steps=10, lr=1e-2, seed=4, device=CPU,
+                           augment=Augment())
+    assert l1 == l2 and np.array_equal(student_prob(a1, frames[1], CPU),
+                                       student_prob(a2, frames[1], CPU))
+    _, l3 = adapt_student(base, frames, t, v, steps=10, lr=1e-2, seed=5, device=CPU,
+                          augment=Augment())
+    assert l3 != l1
