@@ -38,7 +38,7 @@ from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
 FOREGROUND_Q = 128
 
 #: Frames scored per ``score_sequence`` call (bounds the label maps held in memory).
-_SCORE_CHUNK = 32
+_SCORE_CHUNK = 64
 
 
 @dataclass(frozen=True)
