@@ -147,7 +147,7 @@ def main() -> None:
                 s = io.StringIO()
                 pstats.Stats(profiler, stream=s).sort_stats("tottime").print_stats(15)
                 print(s.getvalue())
-        parts = components_ms(idx, seqs[0], min(args.frames, 30))
+        parts = components_ms(idx, seqs[0], min(args.frames, 64))
         for key, value in parts.items():
             print(f"  {key:32s} {value:6.2f} ms/frame")
         best = min(rows, key=lambda x: x["overhead"])
