@@ -1,34 +1,33 @@
-"""``ivos-bench demo``: generate the ``small`` synthetic world into the cache and say what
-it made (the end-to-end run on top of it grows here)."""
+"""``ivos-bench demo``: the end-to-end path on the bundled synthetic world."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import click
 
-
-def demo_cache() -> Path:
-    """``$IVOS_BENCH_CACHE`` or ``~/.cache/ivos-bench/demo``."""
-    env = os.environ.get("IVOS_BENCH_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "ivos-bench" / "demo"
+#: Segmenter specs the demo knows (kept here so --help needs no heavy import).
+_SPECS = ("all-foreground", "motion", "baseline", "motadapt-continuous", "motadapt-discrete")
 
 
 @click.command("demo")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the world.")
-@click.option("--force", is_flag=True, help="Regenerate the world even if it is cached.")
-def demo(seed: int, force: bool) -> None:
-    """Generate the small synthetic world (raw IVOS layout + DAVIS training videos) into
-    $IVOS_BENCH_CACHE or ~/.cache/ivos-bench/demo, reusing it when already there."""
-    from ivos_bench.synth import generate
+@click.option("-o", "--out", "out", type=click.Path(file_okay=False, path_type=Path),
+              default=None, help="Demo folder [default: $IVOS_BENCH_CACHE or "
+              "~/.cache/ivos-bench/demo, then small-seed<SEED>].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the world and runs.")
+@click.option("--regenerate", "--force", "regenerate", is_flag=True,
+              help="Regenerate the synthetic world even if it is cached.")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Worker processes per run.")
+@click.option("--segmenter", "segmenters", multiple=True, type=click.Choice(_SPECS),
+              help="Run only these segmenters (repeatable) [default: all].")
+def demo(out: Path | None, seed: int, regenerate: bool, workers: int,
+         segmenters: tuple[str, ...]) -> None:
+    """Run the whole path on the small synthetic world: generate it (once, cached), index
+    it and print its summary, run the simple baselines and MotAdapt under the hri protocol
+    and print their mIoU beside the paper's, add the runs to a leaderboard in the demo
+    folder and render it, and write a rerun recording of one taught instance."""
+    from ivos_bench.demo import run_demo
 
-    base = demo_cache() / f"small-seed{seed}"
-    for layout in ("raw", "davis"):
-        out = base / layout
-        if out.is_dir() and any(out.iterdir()) and not force:
-            click.echo(f"{layout}: {out} (cached)")
-            continue
-        r = generate(out, "small", seed, layout, force=force)
-        click.echo(f"{layout}: {out}: {r.sequences} sequences, {r.frames} frames, "
-                   f"{r.annotated_frames} annotated, {r.regions} regions in {r.seconds:.1f} s")
+    run_demo(out, seed=seed, regenerate=regenerate, workers=workers,
+             segmenters=segmenters or None, log=click.echo)

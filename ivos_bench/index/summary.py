@@ -43,3 +43,26 @@ def summarize(idx: Index, selection: Selection | None = None) -> dict[str, Any]:
         **{k: int((traj["kind"] == k).sum()) for k in ("waypoint", "sample", "recorded")},
     }
     return out
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    """The readable form of :func:`summarize`'s result (what ``ivos-bench info`` prints)."""
+    lines: list[str] = []
+    t = s["totals"]
+    lines.append(f"{s['index']}: {s['layout']} dataset {s['name']!r} "
+                 f"(fingerprint {s['fingerprint'][:16]}), selection: {s['selection']}")
+    lines.append(f"  {t['sequences']} sequences, {t['frames']} frames, "
+                 f"{t['annotated_frames']} annotated")
+    width = max([len(v) for key in GROUPS for v in s.get(key, {})] or [1])
+    for key in GROUPS:
+        if key not in s:
+            continue
+        lines.append(f"{key}:")
+        for value, c in s[key].items():
+            lines.append(f"  {value:<{width}}  {c['sequences']:>5} seq  {c['frames']:>7} frames"
+                         f"  {c['annotated_frames']:>7} annotated")
+    lines.append("objects: " + (", ".join(f"{n} {r}" for r, n in s["objects"].items()) or "none"))
+    tr = s["trajectories"]
+    lines.append(f"trajectories: {tr['sequences']} sequences, {tr['waypoint']} way-points, "
+                 f"{tr['sample']} spline samples, {tr['recorded']} recorded rows")
+    return "\n".join(lines)
