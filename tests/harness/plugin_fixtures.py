@@ -160,3 +160,26 @@ class InterruptOnMug(Segmenter):
 
     def segment(self, frame: np.ndarray) -> np.ndarray:
         return np.ones(frame.shape[:2], bool)
+
+
+class ShortVideo(Segmenter):
+    """A video method that drops its last frame."""
+
+    def segment_video(self, frames):  # type: ignore[no-untyped-def]
+        frames = list(frames)
+        for f in frames[:-1]:
+            yield np.ones(f.shape[:2], bool)
+
+
+class BadPseudo(Segmenter):
+    """Pseudo-labels with a value outside {0, 1, 255}."""
+
+    def teach(self, frames, masks=None, info=None):  # type: ignore[no-untyped-def]
+        self.shape = frames[0].shape[:2]
+        self.n = len(frames)
+
+    def pseudo_labels(self) -> list[np.ndarray]:
+        return [np.full(self.shape, 7, np.uint8) for _ in range(self.n)]
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        return np.zeros(frame.shape[:2], bool)

@@ -53,7 +53,7 @@ def test_missing_file() -> None:
 
 def test_class_not_found_lists_segmenter_classes() -> None:
     with pytest.raises(IvosError, match=r"class 'Missing' not found.*Segmenter classes there: "
-                                        r"ByInstance, FailOnMug, HalfSize"):
+                                        r"BadPseudo, ByInstance, FailOnMug"):
         resolve(plugin("Missing"))
 
 

@@ -63,3 +63,25 @@ def test_bad_output_is_a_recorded_failure_naming_sequence_and_frame(
     unit = result.run["units"][0]
     assert unit["status"] == "failed" and "Traceback" in unit["error"]["traceback"]
     assert len(result.scores) == 0 and not (tmp_path / "run" / "predictions").exists()
+
+
+@pytest.mark.parametrize(("name", "options", "message"), [
+    ("ShortVideo", {}, "segment_video yielded 5 results for 6 frames"),
+    ("BadPseudo", {"save_pseudo_labels": True},
+     "pseudo-label of teaching frame 0 has values other than 0, 1 and 255"),
+])
+def test_video_and_pseudo_label_contract_violations_fail_the_unit(
+        release_index: Path, tmp_path: Path, name: str, options: dict[str, bool],
+        message: str) -> None:
+    result = run_segmenter(release_index, plugin(name), "hri", tmp_path / "run", progress=False,
+                           selection={"instance": "bottle1"}, **options)
+    [failure] = result.failures
+    assert message in failure["message"]
+    assert not (tmp_path / "run" / "pseudo_labels").exists()
+
+
+def test_pseudo_labels_are_not_validated_unless_asked(release_index: Path, tmp_path: Path
+                                                      ) -> None:
+    result = run_segmenter(release_index, plugin("BadPseudo"), "hri", tmp_path / "run",
+                           progress=False, selection={"instance": "bottle1"})
+    assert result.ok
