@@ -434,6 +434,8 @@ def execute_unit(task: UnitTask, idx: Any = None,
     result.timings = {
         "teach_s": round(teach_s[0], 6), "segment_s": round(seg_s, 6), "frames": float(n),
         "segment_ms_mean": round(1e3 * seg_s / n, 4) if n else 0.0,
+        "segment_ms_p50": round(1e3 * float(np.percentile(clock.per_frame, 50)), 4) if n else 0.0,
+        "segment_ms_p95": round(1e3 * float(np.percentile(clock.per_frame, 95)), 4) if n else 0.0,
         "segment_ms_max": round(1e3 * max(clock.per_frame), 4) if n else 0.0,
         "harness_s": round(max(0.0, wall - teach_s[0] - seg_s), 6), "wall_s": round(wall, 6)}
     result.peak_rss_mib = round(_peak_rss_mib(), 2)
