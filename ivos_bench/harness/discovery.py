@@ -122,6 +122,20 @@ def _is_file_spec(target: str) -> bool:
     return target.endswith(".py") or "/" in target or "\\" in target
 
 
+def _import_module(target: str) -> ModuleType:
+    """Import ``target``; a module or package in the current folder is found too (console
+    scripts, unlike ``python -m``, do not put the current folder on ``sys.path``)."""
+    try:
+        return importlib.import_module(target)
+    except ModuleNotFoundError as exc:
+        top = target.split(".")[0]
+        cwd = Path.cwd()
+        if exc.name != top or not ((cwd / f"{top}.py").is_file() or (cwd / top).is_dir()):
+            raise
+        sys.path.insert(0, str(cwd))
+        return importlib.import_module(target)
+
+
 def resolve(spec: str, source_text: str | None = None) -> ResolvedSegmenter:
     """Resolve ``spec`` to a Segmenter class.
 
@@ -159,7 +173,7 @@ def resolve(spec: str, source_text: str | None = None) -> ResolvedSegmenter:
         sha = hashlib.sha256(text.encode("utf-8")).hexdigest()
         return ResolvedSegmenter(spec, cls, "file", f"{path}:{attr}", f"{path}:{attr}", sha, text)
     try:
-        module = importlib.import_module(target)
+        module = _import_module(target)
     except Exception as exc:
         raise _import_error(f"module {target!r}", exc) from exc
     cls = _class_from(module, attr, f"module {target}")

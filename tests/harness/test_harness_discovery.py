@@ -81,3 +81,12 @@ def test_unknown_protocol_declared(tmp_path: Path) -> None:
     with pytest.raises(IvosError, match=r"unknown protocol.*zero-shot"):
         resolve(f"{src}:P")
 
+
+
+def test_module_spec_in_the_current_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                           ) -> None:
+    (tmp_path / "local_seg_mod.py").write_text(
+        "from ivos_bench.segmenter import Segmenter\nclass Here(Segmenter):\n    name = 'here'\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.path", [p for p in __import__("sys").path if p not in ("", ".")])
+    assert resolve("local_seg_mod:Here").cls.name == "here"
