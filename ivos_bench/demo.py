@@ -59,14 +59,15 @@ class DemoResult:
     seconds: float = 0.0
 
 
-def _world(base: Path, seed: int, regenerate: bool, log: Callable[[str], None]) -> Path:
+def _world(base: Path, preset: str, seed: int, regenerate: bool,
+           log: Callable[[str], None]) -> Path:
     from ivos_bench.synth import generate
 
     world = base / "world"
     if world.is_dir() and (world / "dataset.json").is_file() and not regenerate:
         log(f"world: {world} (cached; --regenerate to rebuild)")
         return world
-    r = generate(world, "small", seed, "raw", force=True)
+    r = generate(world, preset, seed, "raw", force=True)
     log(f"world: {world}: {r.sequences} sequences, {r.frames} frames, {r.annotated_frames} "
         f"annotated, {r.regions} regions in {r.seconds:.1f} s")
     return world
@@ -97,11 +98,12 @@ def format_miou_table(miou: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
-def run_demo(base: str | Path | None = None, *, seed: int = 0, regenerate: bool = False,
+def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int = 0,
+             regenerate: bool = False,
              workers: int = 1, segmenters: tuple[str, ...] | None = None,
              log: Callable[[str], None] = print) -> DemoResult:
-    """Run the whole path on the ``small`` synthetic world in ``base`` (default
-    :func:`default_demo_dir` / ``small-seed<seed>``) and return what it wrote.
+    """Run the whole path on the ``preset`` synthetic world in ``base`` (default
+    :func:`default_demo_dir` / ``<preset>-seed<seed>``) and return what it wrote.
 
     ``segmenters`` restricts :data:`DEMO_SEGMENTERS` (by spec). Raises IvosError when a
     stage fails; a segmenter whose run has failed units is reported and left off the
@@ -114,9 +116,9 @@ def run_demo(base: str | Path | None = None, *, seed: int = 0, regenerate: bool 
     from ivos_bench.leaderboard import add_run, render
 
     t0 = time.perf_counter()
-    base = Path(base) if base is not None else default_demo_dir() / f"small-seed{seed}"
+    base = Path(base) if base is not None else default_demo_dir() / f"{preset}-seed{seed}"
     base.mkdir(parents=True, exist_ok=True)
-    world = _world(base, seed, regenerate, log)
+    world = _world(base, preset, seed, regenerate, log)
 
     index = base / "index"
     build_index(world, index, force=True, progress=False)
