@@ -104,11 +104,45 @@ def _number(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | N
     return out
 
 
-def _numbers(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
-             line: int | None = None) -> list[float]:
+#: Element types the bulk path takes as they are (bool is a subclass of int, not the type).
+_PLAIN_NUMBERS = frozenset((int, float))
+
+
+def _all_finite(arr: np.ndarray) -> bool:
+    return bool(np.logical_and.reduce(np.isfinite(arr), axis=None))
+
+
+def _bulk(*lists: list[Any]) -> np.ndarray | None:
+    """float64 array of ``lists[0]`` (or, given two lists of equal length, a (2, N) array of
+    both) when every value is a plain finite int/float: the common case, one C-level pass
+    and no Python call per number. None when any is not, for the per-value path to
+    convert it or to name the first bad one."""
+    for values in lists:
+        if not _PLAIN_NUMBERS.issuperset(map(type, values)):
+            return None
+    try:
+        arr = np.array(lists[0] if len(lists) == 1 else lists, dtype=np.float64)
+    except (OverflowError, ValueError, TypeError):  # e.g. an int beyond float range
+        return None
+    return arr if _all_finite(arr) else None
+
+
+def _number_array(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
+                  line: int | None = None) -> np.ndarray:
+    """``value`` (a JSON list) as a float64 array, with :func:`_number`'s rules per value."""
     if not isinstance(value, list):
         raise ctx.error(f"{what} must be a list of numbers", frame, region, line)
-    return [_number(ctx, v, what, frame, region, line) for v in value]
+    arr = _bulk(value)
+    if arr is None:
+        arr = np.array([_number(ctx, v, what, frame, region, line) for v in value],
+                       dtype=np.float64)
+    return arr
+
+
+def _numbers(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
+             line: int | None = None) -> list[float]:
+    out: list[float] = _number_array(ctx, value, what, frame, region, line).tolist()
+    return out
 
 
 def _params(ctx: _Ctx, d: dict[str, Any], names: tuple[str, ...], kind: str, frame: str | None,
@@ -146,17 +180,27 @@ def _shape_v12(ctx: _Ctx, d: Any, version: int, frame: str | None, region: int |
     if name in ("polygon", "polyline"):
         if "all_points_x" not in d or "all_points_y" not in d:
             raise ctx.error(f"{name} lacks all_points_x/all_points_y", frame, region, line)
-        xs = _numbers(ctx, d["all_points_x"], f"{name} all_points_x", frame, region, line)
-        ys = _numbers(ctx, d["all_points_y"], f"{name} all_points_y", frame, region, line)
-        if len(xs) != len(ys):
-            raise ctx.error(f"{name} has {len(xs)} x but {len(ys)} y coordinates", frame,
-                            region, line)
-        pts = np.array([xs, ys], dtype=np.float64).T.reshape(-1, 2)
+        raw_x, raw_y = d["all_points_x"], d["all_points_y"]
+        xy = None
+        if isinstance(raw_x, list) and isinstance(raw_y, list) and len(raw_x) == len(raw_y):
+            xy = _bulk(raw_x, raw_y)  # both lists in one conversion: (2, N)
+        if xy is None:  # convert value by value: the error names the first bad one
+            xs = _number_array(ctx, raw_x, f"{name} all_points_x", frame, region, line)
+            ys = _number_array(ctx, raw_y, f"{name} all_points_y", frame, region, line)
+            if len(xs) != len(ys):
+                raise ctx.error(f"{name} has {len(xs)} x but {len(ys)} y coordinates", frame,
+                                region, line)
+            xy = np.array([xs, ys], dtype=np.float64)
+        xs, ys = xy
+        pts = xy.T.reshape(-1, 2)
         if name == "polygon" and version == 1 and len(pts) >= 2 \
-                and np.array_equal(pts[0], pts[-1]):
+                and xs[0] == xs[-1] and ys[0] == ys[-1]:
             pts = pts[:-1]  # VIA 1 closes polygons by repeating the first vertex
         return Shape(ShapeKind.POLYGON if name == "polygon" else ShapeKind.POLYLINE, pts)
     raise ctx.error(f"unknown shape {name!r}", frame, region, line)
+
+
+_PARAM_KINDS = frozenset((ShapeKind.POINT, ShapeKind.RECT, ShapeKind.CIRCLE, ShapeKind.ELLIPSE))
 
 
 def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
@@ -165,12 +209,14 @@ def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
     if isinstance(sid, bool) or not isinstance(sid, (int, float)) or sid not in VIA3_SHAPE_IDS:
         raise ctx.error(f"unknown VIA 3 shape id {sid!r}", frame, region, line)
     kind = VIA3_SHAPE_IDS[int(sid)]
-    v = _numbers(ctx, xy[1:], f"{kind.value} coordinates", frame, region, line)
+    arr = _number_array(ctx, xy[1:], f"{kind.value} coordinates", frame, region, line)
+    # the parametric shapes' numbers as Python floats; vertex shapes keep the array
+    v: list[float] = arr.tolist() if kind in _PARAM_KINDS else []
 
     def need(n: int, exact: bool = True) -> None:
-        if (len(v) != n) if exact else (len(v) < n or len(v) % 2):
+        if (len(arr) != n) if exact else (len(arr) < n or len(arr) % 2):
             raise ctx.error(f"{kind.value} needs {n}{'' if exact else '+ (even)'} numbers, got "
-                            f"{len(v)}", frame, region, line)
+                            f"{len(arr)}", frame, region, line)
 
     if kind == ShapeKind.POINT:
         need(2)
@@ -182,8 +228,8 @@ def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
         need(3)
         return Shape(kind, params=dict(zip(("cx", "cy", "r"), v, strict=True)))
     if kind == ShapeKind.ELLIPSE:
-        if len(v) not in (4, 5):
-            raise ctx.error(f"ellipse needs 4 numbers, got {len(v)}", frame, region, line)
+        if len(arr) not in (4, 5):
+            raise ctx.error(f"ellipse needs 4 numbers, got {len(arr)}", frame, region, line)
         p = dict(zip(("cx", "cy", "rx", "ry"), v[:4], strict=True))
         p["theta"] = v[4] if len(v) == 5 else 0.0
         return Shape(kind, params=p)
@@ -195,7 +241,7 @@ def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
         need(4)
     else:
         need(2, exact=False)
-    return Shape(kind, np.array(v, dtype=np.float64).reshape(-1, 2))
+    return Shape(kind, arr.reshape(-1, 2))
 
 
 # ---------------------------------------------------------------- attributes

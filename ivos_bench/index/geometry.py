@@ -12,6 +12,9 @@ import numpy as np
 
 from ivos_bench.annotations.model import Shape, ShapeKind
 
+_min = np.minimum.reduce
+_max = np.maximum.reduce
+
 
 def _extreme_circle(points: np.ndarray) -> tuple[float, float, float]:
     from ivos_bench.annotations.geometry import circle_through
@@ -41,8 +44,8 @@ def bbox_area(shape: Shape) -> tuple[float, float, float, float, float]:
         return p["cx"], p["cy"], 0.0, 0.0, 0.0
     if not len(pts):
         return 0.0, 0.0, 0.0, 0.0, 0.0
-    x0, y0 = pts.min(axis=0)
-    x1, y1 = pts.max(axis=0)
+    x0, y0 = _min(pts, axis=0)  # the ufunc reductions directly: no Python wrapper
+    x1, y1 = _max(pts, axis=0)
     area = 0.0
     if k is ShapeKind.POLYGON and len(pts) >= 3:
         x, y = pts[:, 0], pts[:, 1]

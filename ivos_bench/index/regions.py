@@ -36,6 +36,11 @@ class ParsedRegions:
     warnings: list[str] = field(default_factory=list)
 
 
+# json.dumps(v, sort_keys=True[, default=str]) without building an encoder per call
+_params_json = json.JSONEncoder(sort_keys=True).encode
+_attrs_json = json.JSONEncoder(sort_keys=True, default=str).encode
+
+
 def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegions:
     """Read the VIA file ``path`` of a sequence whose frames are ``frame_files`` (names,
     sorted); IvosError when a region names a frame that is not on disk."""
@@ -81,22 +86,20 @@ def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegion
     order = sorted(keys, key=lambda k: (ROLE_ORDER.get(k[1], 3), k[1], k[0] or ""))
     ids = {k: i + 1 for i, k in enumerate(order)}
     frames_of: dict[int, set[int]] = {i: set() for i in ids.values()}
-    cols = out.columns
+    rows = []  # one tuple per region in REGION_COLUMNS order, transposed below
     for fi, r, key in pending:
         oid = ids[key]
         frames_of[oid].add(fi)
-        x, y, bw, bh, area = bbox_area(r.shape)
-        pts = r.shape.points
-        for c, v in (("frame_index", fi), ("name", stems[fi]), ("region_index", r.index),
-                     ("object_id", oid), ("shape_kind", r.shape.kind.value),
-                     ("points_x", pts[:, 0].astype(np.float32)),
-                     ("points_y", pts[:, 1].astype(np.float32)),
-                     ("params", json.dumps(r.shape.params, sort_keys=True)), ("bbox_x", x),
-                     ("bbox_y", y), ("bbox_w", bw), ("bbox_h", bh), ("area", area),
-                     ("category", r.category), ("instance", r.instance or None),
-                     ("role", key[1]),
-                     ("attributes", json.dumps(r.attributes, sort_keys=True, default=str))):
-            cols[c].append(v)
+        shape = r.shape
+        x, y, bw, bh, area = bbox_area(shape)
+        pts = shape.points
+        rows.append((fi, stems[fi], r.index, oid, shape.kind.value,
+                     pts[:, 0].astype(np.float32), pts[:, 1].astype(np.float32),
+                     _params_json(shape.params) if shape.params else "{}", x, y, bw, bh, area,
+                     r.category, r.instance or None, key[1], _attrs_json(r.attributes)))
+    if rows:
+        for c, values in zip(REGION_COLUMNS, zip(*rows, strict=True), strict=True):
+            out.columns[c] = list(values)
     out.objects = [(oid, key[0], keys[key], key[1], len(frames_of[oid]))
                    for key, oid in ids.items()]
     out.annotated = sorted(set().union(*frames_of.values())) if frames_of else []
