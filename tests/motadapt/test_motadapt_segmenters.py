@@ -175,3 +175,14 @@ def test_augmented_adaptation_is_seeded_and_keeps_targets_aligned() -> None:
     _, l3 = adapt_student(base, frames, t, v, steps=10, lr=1e-2, seed=5, device=CPU,
                           augment=Augment())
     assert l3 != l1
+
+
+def test_bundled_lite_weights_load_and_segment() -> None:
+    from baselines.motadapt.weights import bundled_path, read_weights
+
+    for kind in ("student", "teacher"):
+        meta = read_weights(bundled_path(kind, "lite"))["meta"]
+        assert meta["seed"] == 0 and meta["threads"] == 1
+    frames, _ = clip(2)
+    out = Baseline(BaselineConfig(device="cpu")).segment(frames[0])
+    assert out.shape == (48, 64) and np.isfinite(out).all()
