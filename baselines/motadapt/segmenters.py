@@ -4,8 +4,8 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
-from typing import Any, ClassVar
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -23,11 +23,11 @@ class BaselineConfig:
     lite|paper; ``device``: auto|cpu|cuda; ``threads``: torch CPU threads (0 = leave as is);
     ``max_side``: process frames at most this many pixels on their long side (0 = native)."""
 
-    weights: str = ""
-    config: str = "lite"
-    device: str = "auto"
-    threads: int = 0
-    max_side: int = 0
+    weights: str = field(default="", metadata={"help": "weights file ('' = bundled)"})
+    config: Literal["lite", "paper"] = field(default="lite", metadata={"help": "network preset"})
+    device: str = field(default="auto", metadata={"help": "auto (CUDA when present), cpu, cuda"})
+    threads: int = field(default=0, metadata={"help": "torch CPU threads (0 = torch's default)"})
+    max_side: int = field(default=0, metadata={"help": "long side limit, px (0 = native)"})
 
 
 @dataclass
@@ -35,7 +35,8 @@ class TeacherConfig(BaselineConfig):
     """As :class:`BaselineConfig` (``weights`` = teacher weights), plus ``flow_preset``:
     OpenCV DIS preset ultrafast|fast|medium."""
 
-    flow_preset: str = "fast"
+    flow_preset: Literal["ultrafast", "fast", "medium"] = field(
+        default="fast", metadata={"help": "OpenCV DIS optical-flow preset"})
 
 
 @dataclass
@@ -45,15 +46,20 @@ class MotAdaptConfig(BaselineConfig):
     pseudo-label settings (0 = the dataset's: IVOS 3 / 20 px, DAVIS 15 / 220 px) and the
     human segmenter (``module:callable`` or ``none``)."""
 
-    teacher_weights: str = ""
-    steps: int = 15
-    lr: float = 0.0
-    augment: bool = True
-    pos_threshold: float = 0.8
-    erosion: int = 0
-    neg_distance: float = 0.0
-    human_segmenter: str = "baselines.motadapt.human:skin_mask"
-    flow_preset: str = "fast"
+    teacher_weights: str = field(default="", metadata={"help": "teacher weights ('' = bundled)"})
+    steps: int = field(default=15, metadata={"help": "adaptation steps (paper: 15; 50 for tasks)"})
+    lr: float = field(default=0.0, metadata={"help": "adaptation lr (0 = preset's: lite 1e-3, "
+                                                     "paper 1e-5)"})
+    augment: bool = field(default=True, metadata={"help": "random similarity transforms while "
+                                                          "adapting"})
+    pos_threshold: float = field(default=0.8, metadata={"help": "positive threshold"})
+    erosion: int = field(default=0, metadata={"help": "positive erosion, px (0 = dataset's)"})
+    neg_distance: float = field(default=0.0, metadata={"help": "negative distance, px "
+                                                               "(0 = dataset's)"})
+    human_segmenter: str = field(default="baselines.motadapt.human:skin_mask",
+                                 metadata={"help": "module:callable or none"})
+    flow_preset: Literal["ultrafast", "fast", "medium"] = field(
+        default="fast", metadata={"help": "OpenCV DIS optical-flow preset"})
 
 
 class _TorchSegmenter(Segmenter):

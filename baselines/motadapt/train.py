@@ -56,12 +56,12 @@ class TrainSettings:
     """Optimisation settings: steps, seed, batch size, Adam ``lr``, training long side
     ``max_side`` (px), crop size (px, square cap), checkpoint period (steps), threads."""
 
-    steps: int = 600
+    steps: int = 2000
     seed: int = 0
     batch: int = 4
     lr: float = 1e-3
     max_side: int = 320
-    crop: int = 256
+    crop: int = 160
     checkpoint_every: int = 100
     threads: int = 1
     flow_preset: str = "fast"

@@ -14,7 +14,7 @@ import click
               help="Weights file to write (.pt); the checkpoint goes to OUT.ckpt.")
 @click.option("--config", "config", type=click.Choice(["lite", "paper"]), default="lite",
               show_default=True, help="Network preset.")
-@click.option("--steps", type=click.IntRange(min=1), default=600, show_default=True,
+@click.option("--steps", type=click.IntRange(min=1), default=2000, show_default=True,
               help="Optimisation steps in total (with --resume: up to this many).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed (init and batches).")
 @click.option("--batch", type=click.IntRange(min=1), default=4, show_default=True)
@@ -22,7 +22,7 @@ import click
               show_default=True, help="Adam learning rate.")
 @click.option("--max-side", type=click.IntRange(min=16), default=320, show_default=True,
               help="Frames are resized to at most this long side (px) for training.")
-@click.option("--crop", type=click.IntRange(min=16), default=256, show_default=True,
+@click.option("--crop", type=click.IntRange(min=16), default=160, show_default=True,
               help="Random crops of at most this many px a side.")
 @click.option("--threads", type=click.IntRange(min=1), default=1, show_default=True,
               help="CPU threads (results are reproducible for the same thread count; "
