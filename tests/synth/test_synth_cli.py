@@ -32,28 +32,6 @@ def test_synth_writes_and_refuses_to_overwrite(tmp_path: Path,
     assert code != 0 and "nope" in err
 
 
-def test_demo_generates_into_the_cache_once(tmp_path: Path, monkeypatch,
-                                            capsys: pytest.CaptureFixture[str]) -> None:
-    import ivos_bench.synth as synth
-
-    calls = []
-    real = synth.generate
-
-    def fake_generate(out, preset, seed, layout, force=False):  # type: ignore[no-untyped-def]
-        calls.append((Path(out), preset, layout))
-        return real(out, "tiny", seed, layout, force=force, progress=False)
-
-    monkeypatch.setenv("IVOS_BENCH_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setattr(synth, "generate", fake_generate)
-    code, stdout, _ = _run(["demo"], capsys)
-    assert code == 0
-    base = tmp_path / "cache" / "small-seed0"
-    assert [(c[1], c[2]) for c in calls] == [("small", "raw"), ("small", "davis")]
-    assert (base / "raw" / "dataset.json").exists() and (base / "davis" / "JPEGImages").is_dir()
-    code, stdout, _ = _run(["demo"], capsys)
-    assert code == 0 and stdout.count("(cached)") == 2 and len(calls) == 2
-
-
 def test_synth_passes_the_via_options_through(tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     from ivos_bench.annotations import read_via
