@@ -8,6 +8,7 @@ DataFrames whose missing values are ``None``.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,8 +16,9 @@ import numpy as np
 import pandas as pd
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.index.lookup import Grouped
 from ivos_bench.index.schema import TABLES, IndexInfo
-from ivos_bench.index.selection import Selection, sequence_mask
+from ivos_bench.index.selection import KEYS, Selection, sequence_mask
 
 VOID = 255
 
@@ -40,9 +42,8 @@ class Index:
         self.info = IndexInfo.read(self.path)
         self.root = Path(self.info.root)
         self._tables: dict[str, pd.DataFrame] = {}
-        self._region_groups: dict[tuple[str, int], np.ndarray] | None = None
         self._extra_splits: dict[tuple[str, ...], pd.DataFrame] = {}
-        self._lookup: dict[str, dict[tuple[str, Any], int]] = {}
+        self._fast: dict[Any, Any] = {}  # derived per-sequence lookups (see _cached)
         for name in TABLES:
             if not (self.path / f"{name}.parquet").is_file():
                 raise IvosError(f"index is incomplete: {name}.parquet is missing (rebuild "
@@ -102,13 +103,36 @@ class Index:
         seqs = self.table("sequences")
         if s.is_empty():
             return seqs
+        ids = self._exact_ids(s)
+        if ids is not None:  # only exact sequence ids: their rows, no scan of the table
+            return self._take("sequences", ids)
         return seqs[sequence_mask(seqs, s, self.splits(s))].reset_index(drop=True)
+
+    def _exact_ids(self, s: Selection) -> list[str] | None:
+        """The selected sequence ids when ``s`` names exact sequence ids and nothing else
+        (the per-sequence calls of evaluate, the harness and the viewer); else None."""
+        if not s.sequence or s.splits_files or any(getattr(s, k) for k in KEYS if k != "sequence"):
+            return None
+        if any(v.endswith("/") for v in s.sequence):
+            return None
+        return [str(v) for v in s.sequence]
+
+    def _take(self, name: str, ids: list[str]) -> pd.DataFrame:
+        """The rows of table ``name`` of sequences ``ids`` that the sequences table has, in
+        table order (as a boolean filter on ``sequence_id`` gives them)."""
+        known = self._grouped("sequences")
+        ids = [i for i in ids if i in known]
+        df = self.table(name)
+        return df.take(self._grouped(name).positions(ids)).reset_index(drop=True)
 
     def _rows_of(self, name: str, selection: Selection | None, sel: dict[str, Any]) -> pd.DataFrame:
         s = self.selection(selection, **sel)
         df = self.table(name)
         if s.is_empty():
             return df
+        exact = self._exact_ids(s)
+        if exact is not None:
+            return self._take(name, exact)
         ids = set(self.sequences(s)["sequence_id"])
         return df[df["sequence_id"].isin(ids)].reset_index(drop=True)
 
@@ -133,89 +157,133 @@ class Index:
         return self._rows_of("trajectories", selection, sel)
 
     # -- frames and masks ----------------------------------------------------------------
-    def _positions(self, name: str, key: str) -> dict[tuple[str, Any], int]:
-        """(sequence_id, value of ``key``) -> row position in table ``name`` (cached)."""
-        cache_key = f"{name}.{key}"
-        if cache_key not in self._lookup:
-            df = self.table(name)
-            self._lookup[cache_key] = {
-                (str(a), b if key == "name" else int(b)): i
-                for i, (a, b) in enumerate(zip(df["sequence_id"], df[key], strict=True))}
-        return self._lookup[cache_key]
+    # Per-frame access goes through per-sequence lookups built once per opened index
+    # (ivos_bench.index.lookup), never a scan of a whole table per call. They are derived
+    # from the tables, so pickling drops them (__getstate__) and they are rebuilt lazily.
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_fast"] = {}
+        return state
 
-    def _frame(self, seq: str, frame: int | str) -> dict[str, Any]:
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.__dict__.setdefault("_fast", {})
+
+    def _cached(self, key: Any, make: Any) -> Any:
+        got = self._fast.get(key)
+        if got is None:
+            got = make()
+            self._fast[key] = got  # one assignment: threads racing here build equal values
+        return got
+
+    def _grouped(self, name: str) -> Grouped:
+        """Rows of table ``name`` per sequence, ordered by frame_index where it has one."""
+        key = "frame_index" if name in ("frames", "regions", "masks") else None
+        return self._cached(f"grouped.{name}", lambda: Grouped(self.table(name), key))
+
+    def _columns(self, name: str, cols: tuple[str, ...]) -> dict[str, np.ndarray]:
+        """Columns of table ``name`` as numpy arrays (object arrays for strings/lists)."""
+        def make() -> dict[str, np.ndarray]:
+            df = self.table(name)
+            return {c: df[c].to_numpy() for c in cols}
+        return self._cached(("columns", name, cols), make)
+
+    def _frame_position(self, seq: str, frame: int | str) -> int:
+        frames = self._grouped("frames")
         if isinstance(frame, str) and not frame.isdigit():
-            pos = self._positions("frames", "name").get((seq, frame))
+            names = self._fast.get(("names", seq))
+            if names is None:
+                col = self._columns("frames", _FRAME_COLUMNS)["name"]
+                names = {col[i]: int(i) for i in frames.rows(seq)}  # last one wins, as before
+                self._fast[("names", seq)] = names
+            pos = names.get(frame)
         else:
-            pos = self._positions("frames", "frame_index").get((seq, int(frame)))
+            pos = frames.last(seq, int(frame))
         if pos is None:
-            n = int((self.table("frames")["sequence_id"] == seq).sum())
+            n = frames.count(seq)
             if not n:
                 raise IvosError(f"sequence {seq!r} is not in the index", file=self.path)
             raise IvosError(f"sequence {seq!r} has no frame {frame!r} ({n} frames)",
                             file=self.path)
-        row = self.table("frames").iloc[pos]
-        return {str(k): v for k, v in row.to_dict().items()}
+        return pos
+
+    def _frame(self, seq: str, frame: int | str) -> dict[str, Any]:
+        """The frames-table row of a frame (index or name) as a dict of its columns."""
+        pos = self._frame_position(seq, frame)
+        cols = self._columns("frames", _FRAME_COLUMNS)
+        return {c: v[pos] for c, v in cols.items()}
 
     def image(self, seq: str, frame: int | str) -> np.ndarray:
         """The frame as uint8 (H, W, 3) RGB. ``frame`` is an index or a frame name."""
         import cv2
 
-        row = self._frame(seq, frame)
-        path = self.root / row["file"]
+        pos = self._frame_position(seq, frame)
+        path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][pos]
         img = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if img is None:
             raise InputUnreadable("cannot read the frame image", file=path)
         return np.ascontiguousarray(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
-
-    def _regions_of(self, seq: str, frame_index: int) -> pd.DataFrame:
-        regions = self.table("regions")
-        if self._region_groups is None:
-            groups: dict[Any, Any] = regions.groupby(["sequence_id", "frame_index"],
-                                                     sort=False).indices
-            self._region_groups = {(str(k[0]), int(k[1])): np.asarray(v)
-                                   for k, v in groups.items()}
-        rows = self._region_groups.get((seq, frame_index))
-        return regions.iloc[rows] if rows is not None else regions.iloc[:0]
 
     def mask(self, seq: str, frame: int | str) -> np.ndarray:
         """uint8 (H, W) label map of an annotated frame: 0 background, ``object_id`` per
         object, 255 void. From VIA regions, each area shape is painted in region order (a
         later region overwrites an earlier one); from mask files, values are mapped to
         object ids. IvosError for an unannotated frame."""
-        row = self._frame(seq, frame)
-        if not row["annotated"]:
-            raise IvosError(f"frame {row['name']} of {seq!r} is not annotated", file=self.path)
-        fi, h, w = int(row["frame_index"]), int(row["height"]), int(row["width"])
-        pos = self._positions("masks", "frame_index").get((seq, fi))
-        if pos is not None:
-            return self._mask_file(seq, self.table("masks").iloc[pos], h, w)
+        pos = self._frame_position(seq, frame)
+        cols = self._columns("frames", _FRAME_COLUMNS)
+        if not cols["annotated"][pos]:
+            raise IvosError(f"frame {cols['name'][pos]} of {seq!r} is not annotated",
+                            file=self.path)
+        fi, h, w = int(cols["frame_index"][pos]), int(cols["height"][pos]), int(cols["width"][pos])
+        mpos = self._grouped("masks").last(seq, fi)
+        if mpos is not None:
+            mcols = self._columns("masks", ("file", "kind"))
+            return self._mask_file(seq, str(mcols["file"][mpos]), str(mcols["kind"][mpos]), h, w)
         return self._rasterize(seq, fi, h, w)
 
     def _rasterize(self, seq: str, fi: int, h: int, w: int) -> np.ndarray:
-        import json
-
-        from ivos_bench.annotations.model import Shape, ShapeKind
+        from ivos_bench.annotations.model import Shape
         from ivos_bench.annotations.raster import shape_mask
 
         out = np.zeros((h, w), np.uint8)
-        rows = self._regions_of(seq, fi)
-        for kind_s, xs, ys, params, oid in zip(rows["shape_kind"], rows["points_x"],
-                                               rows["points_y"], rows["params"],
-                                               rows["object_id"], strict=True):
-            kind = ShapeKind(kind_s)
+        rows = self._grouped("regions").all(seq, fi)
+        if not len(rows):
+            return out
+        cols = self._columns("regions", _REGION_COLUMNS)
+        kinds, xs_col, ys_col = cols["shape_kind"], cols["points_x"], cols["points_y"]
+        params_col, oids = cols["params"], cols["object_id"]
+        for i in rows.tolist():
+            kind = _shape_kind(kinds[i])
             if not kind.has_area:
                 continue
-            pts = np.stack([np.asarray(xs, np.float64), np.asarray(ys, np.float64)],
+            pts = np.stack([np.asarray(xs_col[i], np.float64), np.asarray(ys_col[i], np.float64)],
                            axis=1).reshape(-1, 2)
-            shape = Shape(kind, pts, json.loads(str(params)))
-            out[shape_mask(shape, h, w)] = int(oid)
+            shape = Shape(kind, pts, _params(params_col[i]))
+            out[shape_mask(shape, h, w)] = int(oids[i])
         return out
 
-    def _mask_file(self, seq: str, m: Any, h: int, w: int) -> np.ndarray:
+    def _objects_of(self, seq: str) -> _SequenceObjects:
+        got = self._fast.get(("objects", seq))
+        if got is None:
+            cols = self._columns("objects", ("object_id", "instance", "source_value"))
+            rows = self._grouped("objects").rows(seq).tolist()
+            by_instance: dict[Any, list[int]] = {}
+            values: list[tuple[int, int]] = []
+            for i in rows:
+                inst, v = cols["instance"][i], cols["source_value"][i]
+                oid = int(cols["object_id"][i])
+                if inst is not None:
+                    by_instance.setdefault(inst, []).append(oid)
+                if v is not None and not pd.isna(v):
+                    values.append((int(v), oid))
+            got = _SequenceObjects(by_instance, values)
+            self._fast[("objects", seq)] = got
+        return got
+
+    def _mask_file(self, seq: str, file: str, kind: str, h: int, w: int) -> np.ndarray:
         from PIL import Image
 
-        path = self.root / m["file"]
+        path = self.root / file
         try:
             with Image.open(path) as im:
                 arr = np.asarray(im)
@@ -224,26 +292,67 @@ class Index:
         if arr.shape[:2] != (h, w) or arr.ndim != 2:
             raise IvosError(f"mask is {arr.shape[1]}x{arr.shape[0]}, the frame {w}x{h}",
                             file=path)
-        if m["kind"] == "binary":
+        if kind == "binary":
             return (arr != 0).astype(np.uint8)
-        if m["kind"] == "palette":
+        if kind == "palette":
             return arr.astype(np.uint8)
-        objs = self.table("objects")
-        objs = objs[objs["sequence_id"] == seq]
+        values = self._objects_of(seq).values
+        if arr.dtype == np.uint8:  # one table look-up; later objects win, as in the loop
+            lut = np.zeros(256, np.uint8)
+            for v, oid in values:
+                if 0 <= v < 256:
+                    lut[v] = oid
+            return lut[arr]
         out = np.zeros((h, w), np.uint8)
-        for v, oid in zip(objs["source_value"], objs["object_id"], strict=True):
-            if v is not None and not pd.isna(v):
-                out[arr == int(v)] = int(oid)
+        for v, oid in values:
+            out[arr == v] = oid
         return out
 
     def instance_mask(self, seq: str, frame: int | str, instance: str) -> np.ndarray:
         """bool (H, W): the pixels of ``instance``'s object(s) in the frame (all False when
         the instance is not in the sequence)."""
-        objs = self.table("objects")
-        ids = objs.loc[(objs["sequence_id"] == seq) & (objs["instance"] == instance),
-                       "object_id"].astype(int).tolist()
+        ids = self._objects_of(seq).by_instance.get(instance, []) if instance is not None else []
         labels = self.mask(seq, frame)
-        return np.isin(labels, ids) if ids else np.zeros(labels.shape, bool)
+        if not ids:
+            return np.zeros(labels.shape, bool)
+        if labels.dtype == np.uint8 and all(0 <= k < 256 for k in ids):
+            lut = np.zeros(256, bool)
+            lut[ids] = True
+            return lut[labels]
+        return np.isin(labels, ids)
+
+
+@dataclass(frozen=True)
+class _SequenceObjects:
+    """A sequence's objects: instance -> object ids, (mask source value, object id) pairs,
+    both in table order."""
+
+    by_instance: dict[Any, list[int]]
+    values: list[tuple[int, int]]
+
+
+_FRAME_COLUMNS = ("sequence_id", "frame_index", "name", "file", "timestamp_s", "annotated",
+                  "width", "height", "bytes")
+_REGION_COLUMNS = ("shape_kind", "points_x", "points_y", "params", "object_id")
+_KINDS: dict[str, Any] = {}
+
+
+def _shape_kind(value: Any) -> Any:
+    kind = _KINDS.get(value)
+    if kind is None:
+        from ivos_bench.annotations.model import ShapeKind
+
+        kind = _KINDS[value] = ShapeKind(value)
+    return kind
+
+
+def _params(text: Any) -> dict[str, Any]:
+    import json
+
+    if text == "{}":
+        return {}
+    out: dict[str, Any] = json.loads(str(text))
+    return out
 
 
 def open_index(path: str | Path) -> Index:
