@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 
 from ivos_bench.annotations.geometry import circle_through
@@ -37,65 +36,103 @@ def _first_center_at_or_after(v: np.ndarray) -> np.ndarray:
     return np.where(k + 0.5 < v, k + 1, k)
 
 
+_amax = np.maximum.reduce
+_amin = np.minimum.reduce
+_runs = np.zeros(0, dtype=bool)
+
+
+def _alternating(n: int) -> np.ndarray:
+    """False, True, False, ... of length ``n`` (read-only; a cached array grown on demand)."""
+    global _runs
+    if len(_runs) < n:
+        runs = np.zeros(max(n, 2 * len(_runs), 1024), dtype=bool)
+        runs[1::2] = True
+        runs.flags.writeable = False
+        _runs = runs
+    return _runs[:n]
+
+
 def polygon_mask(points_xy: np.ndarray, height: int, width: int) -> np.ndarray:
     """bool (height, width) mask of the polygon ``points_xy`` (N, 2 x/y, pixels, not
     closed: the last vertex joins the first) under the even-odd pixel-centre rule above.
     Vertices may lie off the image. Fewer than 3 vertices give an empty mask.
     Raises IvosError for non-finite or absurd (> 1e9 px) coordinates."""
     _check_size(height, width)
-    mask = np.zeros((height, width), dtype=bool)
     pts = np.asarray(points_xy, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1:] != (2,):
         pts = pts.reshape(-1, 2)
-    if pts.size and not float(np.abs(pts).max()) <= MAX_COORD:  # also catches NaN
+    n = len(pts)
+    if n and not float(_amax(np.abs(pts), axis=None)) <= MAX_COORD:  # also catches NaN
         if not np.all(np.isfinite(pts)):
             raise IvosError("polygon has a non-finite vertex coordinate")
         raise IvosError(f"polygon vertex coordinate beyond ±{MAX_COORD:g} px")
-    if len(pts) < 3 or height == 0 or width == 0:
-        return mask
-    x0, y0 = pts[:, 0], pts[:, 1]
-    x1, y1 = np.empty_like(x0), np.empty_like(y0)  # the next vertex (np.roll is slower)
-    x1[:-1], x1[-1] = x0[1:], x0[0]
-    y1[:-1], y1[-1] = y0[1:], y0[0]
+    if n < 3 or height == 0 or width == 0:
+        return np.zeros((height, width), dtype=bool)
+    # A fixed, small number of numpy calls on arrays of N edges or T crossings whatever
+    # the polygon (the fixed cost is what small polygons pay), then one pass over the box.
+    # first(v), the smallest integer k with k + 0.5 >= v, is computed exactly as
+    # c - (v <= c - 0.5) with c = ceil(v) (c - 1 < v <= c; c - 0.5 is exact below 2**52).
+    ring = np.concatenate((pts, pts[:1]))  # closed: edge i joins ring[i] and ring[i + 1]
+    y = ring[:, 1]
+    ky = np.ceil(y)
+    ky -= y <= ky - 0.5
+    np.maximum(ky, 0, out=ky)
+    np.minimum(ky, height, out=ky)
     # edge i crosses the centre lines of rows [first(min y), first(max y)), exactly the
-    # rows where (y0 <= r + 0.5) != (y1 <= r + 0.5)
-    rows_lo = np.clip(_first_center_at_or_after(np.minimum(y0, y1)), 0, height).astype(np.intp)
-    rows_hi = np.clip(_first_center_at_or_after(np.maximum(y0, y1)), 0, height).astype(np.intp)
-    counts = rows_hi - rows_lo
-    total = int(counts.sum())
+    # rows where (y0 <= r + 0.5) != (y1 <= r + 0.5); first() is monotone, so per vertex
+    rows_lo = np.minimum(ky[:-1], ky[1:])
+    counts_f = np.maximum(ky[:-1], ky[1:])
+    counts_f -= rows_lo
+    counts = counts_f.astype(np.intp)
+    ends = counts.cumsum()
+    total = int(ends[-1])
     if total == 0:
-        return mask
-    e = np.repeat(np.arange(len(pts)), counts)
-    r = rows_lo[e] + (np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts))
-    r0, r1 = int(r.min()), int(r.max()) + 1
-    y = r + 0.5
-    xe, ye = x0[e], y0[e]
-    xc = xe + (y - ye) * (x1[e] - xe) / (y1[e] - ye)
+        return np.zeros((height, width), dtype=bool)
+    # per edge x0, y0, x1 - x0, y1 - y0 and (first row - number of its first crossing),
+    # repeated once per crossing in one call
+    offset = rows_lo  # (reusing its memory) first row + counts - ends
+    offset += counts_f
+    offset -= ends
+    edge = np.concatenate((ring[:-1], ring[1:] - ring[:-1], offset[:, None]), axis=1)
+    c = edge.repeat(counts, axis=0)
+    r = np.arange(total, dtype=np.float64)  # the crossing's row (exact small integers)
+    r += c[:, 4]
+    # x = x0 + (y - y0) * (x1 - x0) / (y1 - y0) at y = r + 0.5, in that order
+    xc = r + 0.5
+    xc -= c[:, 1]
+    xc *= c[:, 2]
+    xc /= c[:, 3]
+    xc += c[:, 0]
+    # a crossing at x toggles the centres c + 0.5 < x, i.e. the columns [0, first(x)):
+    # inside = [k1, k2) U [k3, k4) ... with the k of a row sorted. first() is monotone,
+    # so sorting k sorts x; clipping k to [0, width] changes no centre.
+    k = np.ceil(xc)
+    k -= xc <= k - 0.5
+    np.maximum(k, 0, out=k)
+    np.minimum(k, width, out=k)
+    # Each k as a flat position in the row-major box of rows [r0, r1), columns [c0, c1)
+    # (the whole image when the box is most of it: no copy then). k = c1 is the next
+    # row's first position, which keeps each row's crossings together once sorted.
+    # Sorted, the positions cut the box into runs out, in, out, ..., out (each row has
+    # an even number of crossings): np.repeat writes them in one pass.
+    r0, r1 = int(_amin(ky)), int(_amax(ky))
+    c0, c1 = int(_amin(k)), int(_amax(k))
+    if 2 * (r1 - r0) * (c1 - c0) > height * width:
+        r0, r1, c0, c1 = 0, height, 0, width
+    ncols = c1 - c0
     r -= r0
-    if r1 - r0 < 2**15:  # sort by x, then stably by row: numpy radix-sorts int16 keys
-        order = np.argsort(xc)
-        order = order[np.argsort(r[order].astype(np.int16), kind="stable")]
-    else:
-        order = np.lexsort((xc, r))
-    rs, xs = r[order], xc[order]
-    # each row has an even number of crossings; inside = [x1, x2) U [x3, x4) ...
-    # (clipping to [-1, width + 1] keeps every comparison with centres in 0.5..width-0.5)
-    cols = _first_center_at_or_after(np.clip(xs, -1.0, width + 1.0))
-    np.clip(cols, 0, width, out=cols)
-    lo, hi = cols[0::2], cols[1::2]
-    keep = lo < hi
-    rows, lo_i, hi_i = rs[0::2][keep], lo[keep].astype(np.intp), hi[keep].astype(np.intp)
-    if rows.size == 0:
-        return mask
-    c0, c1 = int(lo_i.min()), int(hi_i.max())
-    # Span starts +1, ends -1, then a running sum. The difference image is kept column-major
-    # (columns as rows) because numpy's cumsum along axis 0 is vectorised across a whole
-    # row and ~4x faster than along axis 1; cv2.transpose then moves the 0/1 bytes back.
-    diff = np.zeros((c1 - c0 + 1, r1 - r0), dtype=np.int8)
-    diff[lo_i - c0, rows] += 1  # starts are unique within a row, as are ends
-    diff[hi_i - c0, rows] -= 1
-    np.cumsum(diff, axis=0, dtype=np.int8, out=diff)
-    mask[r0:r1, c0:c1] = cv2.transpose(diff[:-1].view(np.uint8)).view(bool)
+    r *= ncols
+    r += k
+    cuts = np.empty(total + 2, dtype=np.intp)
+    cuts[0] = c0
+    cuts[-1] = (r1 - r0) * ncols + c0
+    cuts[1:-1] = r
+    cuts[1:-1].sort()
+    box = _alternating(total + 1).repeat(cuts[1:] - cuts[:-1])
+    if r1 - r0 == height and ncols == width:
+        return box.reshape(height, width)
+    mask = np.zeros((height, width), dtype=bool)
+    mask[r0:r1, c0:c1] = box.reshape(r1 - r0, ncols)
     return mask
 
 
