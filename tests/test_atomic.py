@@ -46,3 +46,14 @@ def test_empty_destination_is_accepted(tmp_path: Path) -> None:
     with atomic_dir(dest) as tmp:
         (tmp / "f").write_text("z")
     assert (dest / "f").read_text() == "z"
+
+
+def test_written_file_has_the_usual_mode(tmp_path: Path) -> None:
+    import os
+
+    mask = os.umask(0o022)
+    try:
+        write_bytes(tmp_path / "f.bin", b"x")
+    finally:
+        os.umask(mask)
+    assert (tmp_path / "f.bin").stat().st_mode & 0o777 == 0o644
