@@ -15,10 +15,14 @@ from pathlib import Path
 from ivos_bench.errors import IvosError
 
 
-def _umask() -> int:
+def _read_umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+# Read once at import: os.umask can only be read by setting it, which races with threads.
+_FILE_MODE = 0o666 & ~_read_umask()
 
 
 def write_bytes(path: str | Path, data: bytes) -> None:
@@ -33,7 +37,7 @@ def write_bytes(path: str | Path, data: bytes) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
-            os.fchmod(fh.fileno(), 0o666 & ~_umask())
+            os.fchmod(fh.fileno(), _FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

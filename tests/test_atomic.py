@@ -51,9 +51,11 @@ def test_empty_destination_is_accepted(tmp_path: Path) -> None:
 def test_written_file_has_the_usual_mode(tmp_path: Path) -> None:
     import os
 
-    mask = os.umask(0o022)
-    try:
-        write_bytes(tmp_path / "f.bin", b"x")
-    finally:
-        os.umask(mask)
-    assert (tmp_path / "f.bin").stat().st_mode & 0o777 == 0o644
+    from ivos_bench import atomic
+
+    write_bytes(tmp_path / "f.bin", b"x")
+    with open(tmp_path / "plain.bin", "wb"):
+        pass
+    expected = (tmp_path / "plain.bin").stat().st_mode & 0o777
+    assert (tmp_path / "f.bin").stat().st_mode & 0o777 == expected == atomic._FILE_MODE
+    assert os.stat(tmp_path / "f.bin").st_mode & 0o044  # readable by others under umask 022
