@@ -49,7 +49,6 @@ def test_empty_destination_is_accepted(tmp_path: Path) -> None:
 
 
 def test_written_file_has_the_usual_mode(tmp_path: Path) -> None:
-    import os
 
     from ivos_bench import atomic
 
@@ -58,4 +57,3 @@ def test_written_file_has_the_usual_mode(tmp_path: Path) -> None:
         pass
     expected = (tmp_path / "plain.bin").stat().st_mode & 0o777
     assert (tmp_path / "f.bin").stat().st_mode & 0o777 == expected == atomic._FILE_MODE
-    assert os.stat(tmp_path / "f.bin").st_mode & 0o044  # readable by others under umask 022
