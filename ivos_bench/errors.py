@@ -42,8 +42,9 @@ class IvosError(Exception):
 
     exit_code: int = 1
 
-    def __init__(self, message: str, location: Location | None = None, *, file: str | Path | None = None,
-                 line: int | None = None, column: int | None = None, frame: str | int | None = None,
+    def __init__(self, message: str, location: Location | None = None, *,
+                 file: str | Path | None = None, line: int | None = None,
+                 column: int | None = None, frame: str | int | None = None,
                  region: int | str | None = None) -> None:
         if location is None and any(v is not None for v in (file, line, column, frame, region)):
             location = Location(None if file is None else str(file), line, column, frame, region)

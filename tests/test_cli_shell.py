@@ -107,8 +107,10 @@ def test_help_imports_no_heavy_module() -> None:
         "import sys\n"
         "from ivos_bench.cli import main\n"
         "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
-        "heavy = [m for m in ('torch', 'rerun', 'numpy', 'pandas', 'cv2', 'skimage') if m in sys.modules]\n"
+        "heavy = [m for m in ('torch', 'rerun', 'numpy', 'pandas', 'cv2', 'skimage')\n"
+        "         if m in sys.modules]\n"
         "print('HEAVY=' + ','.join(heavy))\n"
     )
-    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                            check=True)
     assert result.stdout.strip().splitlines()[-1] == "HEAVY="

@@ -18,20 +18,34 @@ from ivos_bench.errors import IvosError
 
 #: verb -> ("module:attribute", one-line summary shown by --help). Keep sorted by workflow.
 VERBS: dict[str, tuple[str, str]] = {
-    "demo": ("ivos_bench.cli.demo:demo", "Run the end-to-end demo on the bundled synthetic world."),
-    "synth": ("ivos_bench.cli.synth:synth", "Write a synthetic IVOS world in the real on-disk formats."),
-    "validate": ("ivos_bench.cli.validate:validate", "Check VIA annotations, frames and sessions; report every problem."),
-    "convert": ("ivos_bench.cli.convert:convert", "Convert a VIA file to VIA 2, VIA 3 or COCO (RLE masks)."),
-    "index": ("ivos_bench.cli.index:index", "Build the unified Parquet index of a dataset folder."),
-    "info": ("ivos_bench.cli.info:info", "Summarize an index: sequences, frames, annotations, trajectories."),
-    "export": ("ivos_bench.cli.export:export", "Export an index (or a selection) to DAVIS or COCO."),
-    "segmenters": ("ivos_bench.cli.segmenters:segmenters", "List installed segmenters."),
-    "train": ("ivos_bench.cli.train:train", "Train the MotAdapt teacher or student networks on an index."),
-    "run": ("ivos_bench.cli.run:run", "Run a segmenter under a protocol into RUN_DIR."),
-    "evaluate": ("ivos_bench.cli.evaluate:evaluate", "Score a results folder or submission zip with DAVIS J/F, mIoU, FBMS."),
-    "leaderboard": ("ivos_bench.cli.leaderboard:leaderboard", "Add checked runs to the leaderboard, show rankings, render pages."),
-    "submit": ("ivos_bench.cli.submit:submit", "Check a run's predictions and pack a deterministic submission zip."),
-    "view": ("ivos_bench.cli.view:view", "Browse sequences, ground truth, runs and trajectories in rerun."),
+    "demo": ("ivos_bench.cli.demo:demo",
+        "Run the end-to-end demo on the bundled synthetic world."),
+    "synth": ("ivos_bench.cli.synth:synth",
+        "Write a synthetic IVOS world in the real on-disk formats."),
+    "validate": ("ivos_bench.cli.validate:validate",
+        "Check VIA annotations, frames and sessions; report every problem."),
+    "convert": ("ivos_bench.cli.convert:convert",
+        "Convert a VIA file to VIA 2, VIA 3 or COCO (RLE masks)."),
+    "index": ("ivos_bench.cli.index:index",
+        "Build the unified Parquet index of a dataset folder."),
+    "info": ("ivos_bench.cli.info:info",
+        "Summarize an index: sequences, frames, annotations, trajectories."),
+    "export": ("ivos_bench.cli.export:export",
+        "Export an index (or a selection) to DAVIS or COCO."),
+    "segmenters": ("ivos_bench.cli.segmenters:segmenters",
+        "List installed segmenters."),
+    "run": ("ivos_bench.cli.run:run",
+        "Run a segmenter under a protocol into RUN_DIR."),
+    "evaluate": ("ivos_bench.cli.evaluate:evaluate",
+        "Score a results folder or submission zip with DAVIS J/F, mIoU, FBMS."),
+    "train": ("ivos_bench.cli.train:train",
+        "Train the MotAdapt teacher or student networks on an index."),
+    "leaderboard": ("ivos_bench.cli.leaderboard:leaderboard",
+        "Add checked runs to the leaderboard, show rankings, render pages."),
+    "submit": ("ivos_bench.cli.submit:submit",
+        "Check a run's predictions and pack a deterministic submission zip."),
+    "view": ("ivos_bench.cli.view:view",
+        "Browse sequences, ground truth, runs and trajectories in rerun."),
 }
 
 _state = {"debug": False}
@@ -101,7 +115,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     except Exception as exc:  # an unexpected failure is still one line without --debug
         if _state["debug"]:
             raise
-        click.echo(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)",
-                   err=True)
+        click.echo(f"internal error: {type(exc).__name__}: {exc} "
+                   "(run with --debug for the traceback)", err=True)
         sys.exit(1)
     sys.exit(0)
