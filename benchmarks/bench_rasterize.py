@@ -28,17 +28,22 @@ def star_polygon(n: int, h: int, w: int, scale: float, seed: int) -> np.ndarray:
     return np.stack([w / 2 + rad * 1.7 * np.cos(ang), h / 2 + rad * np.sin(ang)], axis=1)
 
 
-def interleaved_median_ms(fns: list[Callable[[], object]], repeat: int) -> list[float]:
-    """Median ms per call of each function, timed in turn within each round so that a
-    change of machine load hits all of them alike."""
+def interleaved_median_ms(fns: list[Callable[[], object]], repeat: int,
+                          block: int = 10) -> list[float]:
+    """Median ms per call of each function. Each round times a block of ``block``
+    consecutive calls of every function in turn, so that a change of machine load hits
+    all of them alike, while each function runs as it does in real use (many polygons in
+    a row, as when an index rasterizes a sequence) rather than with caches flushed by the
+    other methods before every single call."""
     for fn in fns:
         fn()
     times: list[list[float]] = [[] for _ in fns]
     for _ in range(repeat):
         for fn, ts in zip(fns, times, strict=True):
             t = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t)
+            for _ in range(block):
+                fn()
+            ts.append((time.perf_counter() - t) / block)
     return [statistics.median(ts) * 1e3 for ts in times]
 
 
@@ -60,10 +65,12 @@ def cv2_mask(pts: np.ndarray, h: int, w: int) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--repeat", type=int, default=25)
+    ap.add_argument("--repeat", type=int, default=15, help="rounds")
+    ap.add_argument("--block", type=int, default=10, help="consecutive calls per round")
     args = ap.parse_args()
     h, w = 480, 854
-    print(f"polygon rasterization, {h}x{w}, median of {args.repeat} calls (ms)\n")
+    print(f"polygon rasterization, {h}x{w}, median over {args.repeat} rounds of "
+          f"{args.block} consecutive calls (ms per call)\n")
     print("| case | skimage.draw.polygon | cv2.fillPoly (not exact) | ivos polygon_mask "
           "| speed-up vs skimage | px differing from exact: skimage / cv2 |")
     print("|---|---|---|---|---|---|")
@@ -73,7 +80,7 @@ def main() -> None:
         exact = polygon_mask(pts, h, w)
         t_sk, t_cv, t_iv = interleaved_median_ms(
             [lambda pts=pts: skimage_mask(pts, h, w), lambda pts=pts: cv2_mask(pts, h, w),
-             lambda pts=pts: polygon_mask(pts, h, w)], args.repeat)
+             lambda pts=pts: polygon_mask(pts, h, w)], args.repeat, args.block)
         d_sk = int((skimage_mask(pts, h, w) ^ exact).sum())
         d_cv = int((cv2_mask(pts, h, w) ^ exact).sum())
         print(f"| {label} ({int(exact.sum())} px) | {t_sk:.3f} | {t_cv:.3f} | {t_iv:.3f} "
