@@ -83,18 +83,18 @@ def _paper_miou(stem: str) -> dict[str, float]:
 
 def format_miou_table(miou: dict[str, dict[str, float]]) -> str:
     """The demo's mIoU table (percent) per segmenter and split, beside the paper's numbers."""
-    head = f"{'segmenter':<22}" + "".join(f"{s:>10}" for s in PAPER_SPLITS)
-    head += "   | paper:" + "".join(f"{s:>10}" for s in PAPER_SPLITS)
-    lines = [head, "-" * len(head)]
+
+    def cells(values: dict[str, float]) -> str:
+        return "".join(f"{values[s]:>10.1f}" if s in values else f"{'':>10}" for s in PAPER_SPLITS)
+
+    splits = "".join(f"{s:>10}" for s in PAPER_SPLITS)
+    lines = [f"{'':<22}{'this world':>30}  |{'paper (IVOS)':>30}",
+             f"{'segmenter':<22}{splits}  |{splits}"]
+    lines.append("-" * len(lines[-1]))
     for spec, _ in DEMO_SEGMENTERS:
-        if spec not in miou:
-            continue
-        row = f"{spec:<22}" + "".join(f"{miou[spec].get(s, float('nan')):>10.1f}"
-                                      for s in PAPER_SPLITS)
-        paper = _paper_miou(PAPER_ROWS[spec]) if spec in PAPER_ROWS else {}
-        row += "   |       " + ("".join(f"{paper.get(s, float('nan')):>10.1f}"
-                                         for s in PAPER_SPLITS) if paper else "")
-        lines.append(row)
+        if spec in miou:
+            paper = _paper_miou(PAPER_ROWS[spec]) if spec in PAPER_ROWS else {}
+            lines.append(f"{spec:<22}{cells(miou[spec])}  |{cells(paper)}".rstrip())
     return "\n".join(lines)
 
 
