@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +18,7 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.evaluate.result import EvaluationResult
 from ivos_bench.evaluate.results import prediction_path, read_prediction
 from ivos_bench.evaluate.scoring import empty_scores, frame_names, score_sequence, sort_scores
+from ivos_bench.index.selection import Selection
 
 PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
 
@@ -78,16 +79,6 @@ def _run_job(job: _Job) -> pd.DataFrame:
     parts = [score_sequence(w["idx"], ev, preds, allow_missing=w["allow_missing"],
                             sources=sources, bound_th=w["bound_th"]) for ev in job.evaluations]
     return pd.concat(parts, ignore_index=True) if parts else empty_scores()
-
-
-def _selection(selection: Any) -> Any:
-    from ivos_bench.index.selection import Selection
-
-    if selection is None:
-        return Selection()
-    if isinstance(selection, Mapping):
-        return Selection.from_mapping(selection)
-    return selection
 
 
 def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
@@ -157,7 +148,7 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
     results = Path(results_dir)
     if not results.is_dir():
         raise InputUnreadable("results folder not found", file=results)
-    sel = _selection(selection)
+    sel = Selection.coerce(selection)
     units = plan(idx, protocol, sel)
     jobs = _jobs(idx, (ev for unit in units for ev in unit.evaluations))
     if not jobs:

@@ -36,6 +36,7 @@ from ivos_bench.harness.units import (
     staging_path,
     unit_seed,
 )
+from ivos_bench.index.selection import Selection
 from ivos_bench.segmenter import PROTOCOLS
 
 RUN_SCHEMA = "ivos-bench-run"
@@ -81,18 +82,6 @@ def _environment() -> dict[str, Any]:
             "platform": platform.platform(), "machine": platform.machine(),
             "cpu_count": os.cpu_count(), "numpy": np.__version__,
             "torch": getattr(torch, "__version__", None) if torch is not None else None}
-
-
-def _as_selection(selection: Any) -> Any:
-    from ivos_bench.index.selection import Selection
-
-    if selection is None:
-        return Selection()
-    if isinstance(selection, Selection):
-        return selection
-    if isinstance(selection, Mapping):
-        return Selection.from_mapping(selection)
-    raise IvosError(f"selection must be a Selection or a mapping, got {type(selection).__name__}")
 
 
 def _unit_ids(units: Sequence[Any]) -> list[str]:
@@ -397,7 +386,7 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
         from ivos_bench.harness.units import _INDEXES
 
         _INDEXES.setdefault(str(index_path), idx)
-    sel = _as_selection(selection)
+    sel = Selection.coerce(selection)
     if units is None:
         from ivos_bench.index.protocols import plan
 

@@ -65,6 +65,20 @@ class Selection:
                             f"known: {', '.join(KEYS)}")
         return cls(**{k: _as_tuple(v) for k, v in values.items()})
 
+    @classmethod
+    def coerce(cls, value: Selection | Mapping[str, Any] | None) -> Selection:
+        """``value`` as a Selection: None is everything, a mapping goes through
+        :meth:`from_mapping`; anything else is an IvosError."""
+        from ivos_bench.errors import IvosError
+
+        if value is None:
+            return cls()
+        if isinstance(value, Selection):
+            return value
+        if isinstance(value, Mapping):
+            return cls.from_mapping(value)
+        raise IvosError(f"a selection is a Selection or a mapping of keywords, got {value!r}")
+
     def is_empty(self) -> bool:
         """True when nothing is constrained."""
         return not any(getattr(self, k) for k in KEYS)

@@ -10,13 +10,14 @@ import shutil
 import sys
 import tempfile
 import uuid
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import rerun as rr
 
 from ivos_bench.errors import IvosError
+from ivos_bench.index.selection import Selection
 from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
 from ivos_bench.viz.log import DEFAULT_BATCH
 from ivos_bench.viz.runs import Run
@@ -28,7 +29,7 @@ APPLICATION_ID = "ivos-bench"
 def selection_slug(selection: Any, run_names: Iterable[str] = ()) -> str:
     """A file-name-safe name of a selection: ``split-scale_instance-bottle2``, ``all``;
     ``runs-<names>`` is added for a recording of the runs' sequences."""
-    sel = _as_selection(selection)
+    sel = Selection.coerce(selection)
     parts = [f"{k}-{'+'.join(v)}" for k, v in sel.as_dict().items() if k != "splits_files"]
     names = list(run_names)
     if names:
@@ -42,23 +43,11 @@ def default_rrd_name(selection: Any, run_names: Iterable[str] = ()) -> str:
     return f"ivos-view-{selection_slug(selection, run_names)}.rrd"
 
 
-def _as_selection(selection: Any) -> Any:
-    from ivos_bench.index.selection import Selection
-
-    if selection is None:
-        return Selection()
-    if isinstance(selection, Selection):
-        return selection
-    if isinstance(selection, Mapping):
-        return Selection.from_mapping(selection)
-    raise IvosError(f"a selection is a Selection or a mapping of keywords, got {selection!r}")
-
-
 def select_sequences(idx: Any, selection: Any, runs: Iterable[Run] = (),
                      run_sequences: bool = False) -> list[str]:
     """Sequence ids of the selection, in the index's order; with ``run_sequences`` only
     those the runs cover (predicted or taught on, :meth:`Run.covered_sequences`)."""
-    sel = _as_selection(selection)
+    sel = Selection.coerce(selection)
     df = idx.sequences(selection=sel)
     ids = [str(s) for s in df["sequence_id"]]
     what = f"the selection ({sel.describe()})"

@@ -12,10 +12,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import rerun as rr
-from conftest import TASK, TEACH, World, blob, read_rrd
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
+from viz_fixtures import TASK, TEACH, World, blob, read_rrd
 
 from ivos_bench.errors import IvosError
 from ivos_bench.viz import classes as C

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
-from conftest import blob, read_rrd
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from viz_fixtures import blob, read_rrd
 
 from ivos_bench.errors import IvosError
 from ivos_bench.viz import log as L

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import blob, read_rrd
+from viz_fixtures import blob, read_rrd
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "layouts"))
 

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 import rerun as rr
-from conftest import TASK, TEACH, World, blob, read_rrd
+from viz_fixtures import TASK, TEACH, World, blob, read_rrd
 
 from ivos_bench import cli
 from ivos_bench.errors import IvosError
