@@ -41,8 +41,10 @@ def default_demo_dir() -> Path:
 
 
 def shipped_leaderboard_dir() -> Path:
-    """The ``leaderboard/`` folder of this checkout (the paper's reported entries)."""
-    return Path(__file__).resolve().parents[1] / "leaderboard"
+    """The shipped ``leaderboard/`` folder (the paper's reported entries)."""
+    from ivos_bench.resources import data_dir
+
+    return data_dir("leaderboard")
 
 
 @dataclass

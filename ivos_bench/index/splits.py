@@ -33,8 +33,10 @@ class SplitSet:
 
 
 def builtin_dir() -> Path:
-    """The project's ``splits/`` folder (beside the ``ivos_bench`` package)."""
-    return Path(__file__).resolve().parents[2] / "splits"
+    """The project's ``splits/`` folder (see :mod:`ivos_bench.resources`)."""
+    from ivos_bench.resources import data_dir
+
+    return data_dir("splits")
 
 
 def _rule(value: Any, file: Path, split: str) -> dict[str, tuple[str, ...]]:
