@@ -1,6 +1,8 @@
 """Speed of the MotAdapt lite networks on CPU (2 threads, 240x320 frames).
 
-Measures: student inference (frames/s), one adaptation (15 Adam steps on 2 frames, s),
+Measures: student inference (frames/s), one adaptation (15 Adam steps on 2 frames, s; and
+the preset's default adaptation as the segmenters run it: its steps, loss, head lr and
+augmentation),
 teacher per frame (DIS flow + colour coding + forward, ms) and its ratio to the student.
 Timings are medians of repeats; the machine may be shared, so the ratio (measured in the
 same process) is the stable number. Usage:
@@ -39,10 +41,15 @@ def main() -> None:
     ap.add_argument("--write", default="")
     args = ap.parse_args()
 
-    from baselines.motadapt.adapt import adapt_student, student_prob, teacher_prob
+    from baselines.motadapt.adapt import Augment, adapt_student, student_prob, teacher_prob
     from baselines.motadapt.flow import dis_flow
     from baselines.motadapt.nets import Student, Teacher, preset
-    from baselines.motadapt.segmenters import PRESET_LR
+    from baselines.motadapt.segmenters import (
+        PRESET_HEAD_LR_MULT,
+        PRESET_LOSS,
+        PRESET_LR,
+        PRESET_STEPS,
+    )
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -64,10 +71,18 @@ def main() -> None:
     t_adapt = _median_time(lambda: adapt_student(student, [f0, f1], tgt, val, steps=15, lr=lr,
                                                  seed=0, device=dev), max(3, args.repeats // 5),
                            warmup=1)
+    steps = PRESET_STEPS.get(args.config, 15)
+    t_default = _median_time(
+        lambda: adapt_student(student, [f0, f1], tgt, val, steps=steps, lr=lr, seed=0, device=dev,
+                              augment=Augment(),
+                              balanced=PRESET_LOSS.get(args.config) == "balanced",
+                              head_lr_mult=PRESET_HEAD_LR_MULT.get(args.config, 1.0)),
+        3, warmup=1)
     rows = [
         ("student inference", f"{1000 * t_student:.1f} ms/frame = {1 / t_student:.1f} frames/s",
          ">= 15 frames/s"),
         ("adaptation, 15 steps on 2 frames", f"{t_adapt:.2f} s", "< 5 s"),
+        (f"default adaptation ({steps} steps, augmented, preset loss)", f"{t_default:.2f} s", ""),
         ("DIS flow (fast preset)", f"{1000 * t_flow:.1f} ms/frame", ""),
         ("teacher per frame (flow + colour + forward)", f"{1000 * t_teacher:.1f} ms/frame", ""),
         ("teacher / student cost", f"{t_teacher / t_student:.2f}x", "<= 2x"),

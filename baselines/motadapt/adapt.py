@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from baselines.motadapt.flow import flow_to_color, frame_flows
-from baselines.motadapt.losses import bootstrapped_bce
+from baselines.motadapt.losses import balanced_bootstrapped_bce, bootstrapped_bce
 from baselines.motadapt.nets import Student, Teacher
 
 
@@ -23,13 +23,18 @@ def pick_device(name: str = "auto") -> torch.device:
     return torch.device(name)
 
 
-def _resize(img: np.ndarray, max_side: int) -> np.ndarray:
+def _resize(img: np.ndarray, max_side: int, min_side: int = 0) -> np.ndarray:
+    """``img`` shrunk to a long side of at most ``max_side`` px, or enlarged to at least
+    ``min_side`` px (0: no limit)."""
     h, w = img.shape[:2]
-    if max_side <= 0 or max(h, w) <= max_side:
+    if max_side > 0 and max(h, w) > max_side:
+        s, interp = max_side / max(h, w), cv2.INTER_AREA
+    elif min_side > 0 and max(h, w) < min_side:
+        s, interp = min_side / max(h, w), cv2.INTER_LINEAR
+    else:
         return img
-    s = max_side / max(h, w)
     size = (max(1, round(w * s)), max(1, round(h * s)))
-    return cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+    return cv2.resize(img, size, interpolation=interp)
 
 
 def to_tensor(images: Sequence[np.ndarray], device: torch.device) -> torch.Tensor:
@@ -51,20 +56,21 @@ def _to_size(prob: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 @torch.no_grad()
 def student_prob(student: Student, frame: np.ndarray, device: torch.device,
-                 max_side: int = 0) -> np.ndarray:
-    """Foreground probability float32 (H, W) of one RGB frame."""
+                 max_side: int = 0, min_side: int = 0) -> np.ndarray:
+    """Foreground probability float32 (H, W) of one RGB frame (processed at a long side
+    between ``min_side`` and ``max_side``, see ``_resize``)."""
     _check_frame(frame)
-    small = _resize(frame, max_side)
+    small = _resize(frame, max_side, min_side)
     logits = student(to_tensor([small], device))[0]
     return _to_size(torch.sigmoid(logits).cpu().numpy().astype(np.float32), frame.shape)
 
 
 @torch.no_grad()
 def teacher_prob(teacher: Teacher, frame: np.ndarray, flow: np.ndarray, device: torch.device,
-                 max_side: int = 0) -> np.ndarray:
+                 max_side: int = 0, min_side: int = 0) -> np.ndarray:
     """Foreground probability float32 (H, W) of ``frame`` given its motion ``flow`` (H, W, 2)."""
     _check_frame(frame)
-    small = _resize(frame, max_side)
+    small = _resize(frame, max_side, min_side)
     if small.shape[:2] != flow.shape[:2]:
         s = small.shape[1] / flow.shape[1]
         flow = cv2.resize(flow, (small.shape[1], small.shape[0]), interpolation=cv2.INTER_AREA) * s
@@ -73,11 +79,12 @@ def teacher_prob(teacher: Teacher, frame: np.ndarray, flow: np.ndarray, device: 
 
 
 def teacher_probs(teacher: Teacher, frames: Sequence[np.ndarray], device: torch.device,
-                  flow_preset: str = "fast", max_side: int = 0) -> list[np.ndarray]:
+                  flow_preset: str = "fast", max_side: int = 0,
+                  min_side: int = 0) -> list[np.ndarray]:
     """Teacher probabilities of consecutive ``frames`` (flow between neighbours)."""
-    small = [_resize(f, max_side) for f in frames]
+    small = [_resize(f, max_side, min_side) for f in frames]
     flows = frame_flows(small, flow_preset)
-    return [teacher_prob(teacher, f, fl, device, max_side)
+    return [teacher_prob(teacher, f, fl, device, max_side, min_side)
             for f, fl in zip(frames, flows, strict=True)]
 
 
@@ -87,7 +94,7 @@ class Augment:
     rotation in ``[-degrees, degrees]``, shift up to ``shift`` of the frame size, mirror
     with probability 0.5. Pixels moved in from outside the frame are ignored."""
 
-    scale: float = 1.3
+    scale: float = 1.7
     degrees: float = 20.0
     shift: float = 0.15
 
@@ -110,8 +117,9 @@ def _warp(rng: np.random.Generator, aug: Augment, img: np.ndarray, tgt: np.ndarr
 
 def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence[np.ndarray],
                   valids: Sequence[np.ndarray], *, steps: int, lr: float, seed: int,
-                  device: torch.device, max_side: int = 0,
-                  augment: Augment | None = None) -> tuple[Student, list[float]]:
+                  device: torch.device, max_side: int = 0, min_side: int = 0,
+                  augment: Augment | None = None, balanced: bool = False,
+                  head_lr_mult: float = 1.0) -> tuple[Student, list[float]]:
     """A copy of ``base`` fine-tuned on ``frames`` against soft ``targets`` (float (H, W) in
     [0, 1]) where ``valids`` (bool (H, W)) holds: ``steps`` Adam steps of learning rate
     ``lr`` on all frames at once, batch-norm statistics frozen; with ``augment``, each
@@ -121,7 +129,7 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
         return student, []
-    imgs = [_resize(f, max_side) for f in frames]
+    imgs = [_resize(f, max_side, min_side) for f in frames]
     hw = imgs[0].shape[:2]
     if any(i.shape[:2] != hw for i in imgs):
         raise ValueError("teaching frames differ in size")
@@ -133,7 +141,11 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     t = torch.from_numpy(tgt).to(device)
     v = torch.from_numpy(val).to(device)
     rng = np.random.default_rng(seed)
-    opt = torch.optim.Adam(student.parameters(), lr=lr)
+    head = [p for n, p in student.named_parameters() if n.startswith("head")]
+    rest = [p for n, p in student.named_parameters() if not n.startswith("head")]
+    opt = torch.optim.Adam([{"params": rest, "lr": lr}, {"params": head, "lr": lr * head_lr_mult}],
+                           lr=lr)
+    loss_fn = balanced_bootstrapped_bce if balanced else bootstrapped_bce
     losses: list[float] = []
     for _ in range(steps):
         if augment is not None:
@@ -142,7 +154,7 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
             t = torch.from_numpy(np.stack([w[1] for w in warped])).to(device)
             v = torch.from_numpy(np.stack([w[2] for w in warped])).to(device)
         opt.zero_grad(set_to_none=True)
-        loss = bootstrapped_bce(student(x), t, v)
+        loss = loss_fn(student(x), t, v)
         losses.append(float(loss.detach()))
         loss.backward()
         opt.step()

@@ -37,6 +37,38 @@ def bootstrapped_bce(logits: torch.Tensor, target: torch.Tensor, valid: torch.Te
     return torch.stack(per_image).mean()
 
 
+def balanced_bootstrapped_bce(logits: torch.Tensor, target: torch.Tensor,
+                              valid: torch.Tensor | None = None,
+                              fraction: float = 0.25) -> torch.Tensor:
+    """Class-balanced bootstrapped binary cross-entropy: per image, the bootstrapped loss
+    (mean of the hardest ``fraction``) of the foreground pixels (target > 0.5) and of the
+    background pixels, averaged with equal weight. The teacher's confident positives are
+    a few hundred pixels against tens of thousands of negatives; unbalanced, the hardest
+    25% are nearly all negatives and a few steps drive the student to "no object"."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    target = target.to(logits.dtype)
+    losses = F.binary_cross_entropy_with_logits(logits, target, reduction="none")
+    if valid is None:
+        valid = torch.ones_like(losses, dtype=torch.bool)
+    fg = target > 0.5
+    per_image: list[torch.Tensor] = []
+    for loss_i, valid_i, fg_i in zip(losses.flatten(1), valid.flatten(1), fg.flatten(1),
+                                     strict=True):
+        parts = []
+        for sel in (valid_i & fg_i, valid_i & ~fg_i):
+            vals = loss_i[sel]
+            if vals.numel() == 0:
+                continue
+            k = max(1, math.ceil(fraction * vals.numel()))
+            parts.append(torch.topk(vals, k, sorted=False).values.mean())
+        if parts:
+            per_image.append(torch.stack(parts).mean())
+    if not per_image:
+        return logits.sum() * 0.0
+    return torch.stack(per_image).mean()
+
+
 def bootstrapped_ce(logits: torch.Tensor, labels: torch.Tensor,
                     fraction: float = 0.25) -> torch.Tensor:
     """Bootstrapped cross-entropy against hard ``labels`` (N, H, W): 0 background,

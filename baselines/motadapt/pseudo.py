@@ -28,10 +28,25 @@ IVOS = PseudoParams(0.8, 3, 20.0)
 DAVIS = PseudoParams(0.8, 15, 220.0)
 
 
-def params_for(dataset: str) -> PseudoParams:
-    """DAVIS settings when the dataset name contains ``davis`` or ``fbms``, else IVOS's."""
+#: The long side (px) of the frames the paper's settings are for: IVOS 640x480, DAVIS 854x480.
+IVOS_SIDE, DAVIS_SIDE = 640, 854
+
+
+def params_for(dataset: str, long_side: int = 0) -> PseudoParams:
+    """DAVIS settings when the dataset name contains ``davis`` or ``fbms``, else IVOS's.
+
+    With ``long_side`` (px, the frames' long side), the pixel settings are scaled from the
+    paper's frame size to it: the erosion's radius ((size - 1) / 2) and the negative
+    distance, so that they cover the same fraction of the frame (IVOS at 320 px: no
+    erosion, 10 px). 0 keeps the paper's pixel values."""
     name = dataset.lower()
-    return DAVIS if ("davis" in name or "fbms" in name) else IVOS
+    davis = "davis" in name or "fbms" in name
+    params, side = (DAVIS, DAVIS_SIDE) if davis else (IVOS, IVOS_SIDE)
+    if long_side <= 0 or long_side == side:
+        return params
+    s = long_side / side
+    radius = round((params.erosion - 1) / 2 * s)
+    return PseudoParams(params.pos_threshold, 1 + 2 * radius, params.neg_distance * s)
 
 
 def remove_human(prob: np.ndarray, human: np.ndarray | None) -> np.ndarray:

@@ -15,19 +15,30 @@ from ivos_bench.segmenter import Segmenter, TeachInfo
 #: Adaptation learning rate per network preset when ``lr`` is 0 (docs/motadapt.md: the
 #: paper's 1e-5 barely moves the small lite network in 15 steps).
 PRESET_LR = {"lite": 1e-3, "paper": 1e-5}
+#: Adaptation steps per preset when ``steps`` is 0 (the paper: 15).
+PRESET_STEPS = {"lite": 50, "paper": 15}
+#: The head's learning rate as a multiple of ``lr`` per preset when ``head_lr_mult`` is 0.
+PRESET_HEAD_LR_MULT = {"lite": 20.0, "paper": 1.0}
+#: The adaptation loss per preset when ``loss`` is ``auto``.
+PRESET_LOSS = {"lite": "balanced", "paper": "bootstrapped"}
 
 
 @dataclass
 class BaselineConfig:
     """``weights``: student weights file ('' = bundled ``config`` weights); ``config``:
     lite|paper; ``device``: auto|cpu|cuda; ``threads``: torch CPU threads (0 = leave as is);
-    ``max_side``: process frames at most this many pixels on their long side (0 = native)."""
+    ``max_side``: process frames at most this many pixels on their long side (0 = native);
+    ``min_side``: enlarge shorter frames to this long side (-1 = the long side the weights
+    were trained at, 0 = never)."""
 
     weights: str = field(default="", metadata={"help": "weights file ('' = bundled)"})
     config: Literal["lite", "paper"] = field(default="lite", metadata={"help": "network preset"})
     device: str = field(default="auto", metadata={"help": "auto (CUDA when present), cpu, cuda"})
     threads: int = field(default=0, metadata={"help": "torch CPU threads (0 = torch's default)"})
     max_side: int = field(default=0, metadata={"help": "long side limit, px (0 = native)"})
+    min_side: int = field(default=-1, metadata={"help": "enlarge frames to this long side, px "
+                                                        "(-1 = the weights' training side, "
+                                                        "0 = never)"})
 
 
 @dataclass
@@ -47,9 +58,15 @@ class MotAdaptConfig(BaselineConfig):
     human segmenter (``module:callable`` or ``none``)."""
 
     teacher_weights: str = field(default="", metadata={"help": "teacher weights ('' = bundled)"})
-    steps: int = field(default=15, metadata={"help": "adaptation steps (paper: 15; 50 for tasks)"})
+    steps: int = field(default=0, metadata={"help": "adaptation steps (0 = preset's: lite 50, "
+                                                    "paper 15)"})
     lr: float = field(default=0.0, metadata={"help": "adaptation lr (0 = preset's: lite 1e-3, "
                                                      "paper 1e-5)"})
+    head_lr_mult: float = field(default=0.0, metadata={"help": "head lr / lr (0 = preset's: "
+                                                               "lite 20, paper 1)"})
+    loss: Literal["auto", "bootstrapped", "balanced"] = field(
+        default="auto", metadata={"help": "adaptation loss (auto = preset's: lite balanced, "
+                                          "paper bootstrapped)"})
     augment: bool = field(default=True, metadata={"help": "random similarity transforms while "
                                                           "adapting"})
     pos_threshold: float = field(default=0.8, metadata={"help": "positive threshold"})
@@ -82,9 +99,15 @@ class _TorchSegmenter(Segmenter):
         from baselines.motadapt.weights import resolve
 
         try:
-            return resolve(kind, weights, self.config.config).to(self._device)
+            net = resolve(kind, weights, self.config.config).to(self._device)
         except ValueError as exc:
             raise IvosError(str(exc)) from exc
+        if kind == "student" or not hasattr(self, "_min_side"):
+            ms = self.config.min_side
+            if ms < 0:  # the training long side: smaller frames show objects too small
+                ms = int(getattr(net, "meta", {}).get("max_side") or 0)
+            self._min_side = ms
+        return net
 
 
 class Baseline(_TorchSegmenter):
@@ -101,7 +124,8 @@ class Baseline(_TorchSegmenter):
     def segment(self, frame: np.ndarray) -> np.ndarray:
         from baselines.motadapt.adapt import student_prob
 
-        return student_prob(self._student, frame, self._device, self.config.max_side)
+        return student_prob(self._student, frame, self._device, self.config.max_side,
+                            self._min_side)
 
 
 class TeacherSegmenter(_TorchSegmenter):
@@ -133,28 +157,29 @@ class TeacherSegmenter(_TorchSegmenter):
             flow = np.zeros((*frame.shape[:2], 2), np.float32)
         else:
             flow = -dis_flow(frame, prev, self.config.flow_preset)
-        return teacher_prob(self._teacher, frame, flow, self._device, self.config.max_side)
+        return teacher_prob(self._teacher, frame, flow, self._device, self.config.max_side,
+                           self._min_side)
 
     def segment_video(self, frames: Iterable[np.ndarray]) -> Iterator[np.ndarray]:
         """Each frame with the forward flow to the next (the last: the reversed flow back)."""
         from baselines.motadapt.adapt import _resize, teacher_prob
         from baselines.motadapt.flow import dis_flow
 
-        ms, preset = self.config.max_side, self.config.flow_preset
+        ms, mn, preset = self.config.max_side, self._min_side, self.config.flow_preset
         prev: np.ndarray | None = None
         cur: np.ndarray | None = None
         for nxt in frames:
             if cur is not None:
-                flow = dis_flow(_resize(cur, ms), _resize(nxt, ms), preset)
-                yield teacher_prob(self._teacher, cur, flow, self._device, ms)
+                flow = dis_flow(_resize(cur, ms, mn), _resize(nxt, ms, mn), preset)
+                yield teacher_prob(self._teacher, cur, flow, self._device, ms, mn)
             prev, cur = cur, nxt
         if cur is not None:
             if prev is None:
-                small = _resize(cur, ms)
+                small = _resize(cur, ms, mn)
                 flow = np.zeros((*small.shape[:2], 2), np.float32)
             else:
-                flow = -dis_flow(_resize(cur, ms), _resize(prev, ms), preset)
-            yield teacher_prob(self._teacher, cur, flow, self._device, ms)
+                flow = -dis_flow(_resize(cur, ms, mn), _resize(prev, ms, mn), preset)
+            yield teacher_prob(self._teacher, cur, flow, self._device, ms, mn)
 
 
 class _MotAdapt(_TorchSegmenter):
@@ -177,6 +202,22 @@ class _MotAdapt(_TorchSegmenter):
             return float(self.config.lr)
         return PRESET_LR.get(self.config.config, 1e-5)
 
+    def _steps(self) -> int:
+        if self.config.steps > 0:
+            return int(self.config.steps)
+        return PRESET_STEPS.get(self.config.config, 15)
+
+    def _head_lr_mult(self) -> float:
+        if self.config.head_lr_mult > 0:
+            return float(self.config.head_lr_mult)
+        return PRESET_HEAD_LR_MULT.get(self.config.config, 1.0)
+
+    def _balanced(self) -> bool:
+        loss = self.config.loss
+        if loss == "auto":
+            loss = PRESET_LOSS.get(self.config.config, "bootstrapped")
+        return loss == "balanced"
+
     def teach(self, frames: Sequence[np.ndarray], masks: Sequence[np.ndarray] | None = None,
               info: TeachInfo | None = None) -> None:
         """Pseudo-label ``frames`` (consecutive, >= 2 for motion) with the teacher, humans
@@ -195,11 +236,11 @@ class _MotAdapt(_TorchSegmenter):
         if not frames:
             raise IvosError("teach() needs at least one frame")
         info = info or TeachInfo(protocol="hri", sequence_id="")
-        ds = params_for(info.dataset)
+        ds = params_for(info.dataset, max(frames[0].shape[:2]))
         params = PseudoParams(self.config.pos_threshold, self.config.erosion or ds.erosion,
                               self.config.neg_distance or ds.neg_distance)
         probs = teacher_probs(self._teacher, frames, self._device, self.config.flow_preset,
-                              self.config.max_side)
+                              self.config.max_side, self._min_side)
         targets, valids, self._labels = [], [], []
         for frame, prob in zip(frames, probs, strict=True):
             human = np.asarray(self._human(frame), bool)
@@ -215,9 +256,10 @@ class _MotAdapt(_TorchSegmenter):
                 valids.append(np.ones(soft.shape, bool))
             self._labels.append(labels)
         self._student, self.losses = adapt_student(
-            self._base, frames, targets, valids, steps=self.config.steps, lr=self._lr(),
+            self._base, frames, targets, valids, steps=self._steps(), lr=self._lr(),
             seed=info.seed, device=self._device, max_side=self.config.max_side,
-            augment=Augment() if self.config.augment else None)
+            min_side=self._min_side, augment=Augment() if self.config.augment else None,
+            balanced=self._balanced(), head_lr_mult=self._head_lr_mult())
 
     def pseudo_labels(self) -> list[np.ndarray]:
         """The last teach's pseudo-labels, one uint8 (H, W) per teaching frame: 0 negative,
@@ -227,7 +269,8 @@ class _MotAdapt(_TorchSegmenter):
     def segment(self, frame: np.ndarray) -> np.ndarray:
         from baselines.motadapt.adapt import student_prob
 
-        return student_prob(self._student, frame, self._device, self.config.max_side)
+        return student_prob(self._student, frame, self._device, self.config.max_side,
+                            self._min_side)
 
 
 class MotAdaptContinuous(_MotAdapt):

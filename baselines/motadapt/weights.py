@@ -70,6 +70,8 @@ def load_net(path: str | Path, kind: str) -> Student | Teacher:
     except (KeyError, TypeError, ValueError, RuntimeError) as exc:
         msg = f"weights do not fit the network: {exc}".splitlines()[0]
         raise IvosError(msg, file=path) from exc
+    # how it was trained (its max_side sets the segmenters' default min_side)
+    setattr(net, "meta", dict(data.get("meta") or {}))  # noqa: B010
     return net.eval()
 
 

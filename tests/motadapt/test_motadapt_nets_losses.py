@@ -8,7 +8,7 @@ import torch.nn.functional as F
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from baselines.motadapt.losses import bootstrapped_bce, bootstrapped_ce
+from baselines.motadapt.losses import balanced_bootstrapped_bce, bootstrapped_bce, bootstrapped_ce
 from baselines.motadapt.nets import PRESETS, NetConfig, Student, Teacher, build, preset
 
 
@@ -102,3 +102,19 @@ def test_bootstrap_is_mean_of_top_fraction(values: list[float], frac: float) -> 
     got = bootstrapped_bce(logits, target, fraction=frac).item()
     assert got == pytest.approx(expected, rel=1e-9, abs=1e-12)
     assert got >= pix.mean().item() - 1e-12
+
+
+def test_balanced_bootstrapped_bce_weights_the_classes_equally() -> None:
+    logits = torch.zeros(1, 1, 10)
+    target = torch.zeros(1, 1, 10)
+    target[0, 0, 0] = 1.0  # one positive against nine negatives, all at loss log 2
+    valid = torch.ones(1, 1, 10, dtype=torch.bool)
+    valid[0, 0, 9] = False
+    logits[0, 0, 1] = 3.0  # one hard negative
+    hard = float(torch.nn.functional.softplus(torch.tensor(3.0)))
+    log2 = math.log(2.0)
+    # positives: the one pixel; negatives (8 valid): the hardest ceil(0.25 * 8) = 2
+    expected = 0.5 * log2 + 0.5 * (hard + log2) / 2
+    got = balanced_bootstrapped_bce(logits, target, valid).item()
+    assert got == pytest.approx(expected, rel=1e-5)
+    assert balanced_bootstrapped_bce(logits, target, torch.zeros_like(valid)).item() == 0.0

@@ -102,3 +102,11 @@ def test_load_human_segmenter() -> None:
         load_human_segmenter("baselines.motadapt.human:nope")
     with pytest.raises(IvosError, match="module:callable"):
         load_human_segmenter("skin")
+
+
+def test_params_scale_with_the_frame_size() -> None:
+    assert params_for("ivos-synth", 640) == IVOS and params_for("davis", 854) == DAVIS
+    half = params_for("ivos-synth-small", 320)
+    assert half.erosion == 1 and half.neg_distance == 10.0
+    big = params_for("davis-2017", 1708)
+    assert big.erosion == 29 and big.neg_distance == 440.0

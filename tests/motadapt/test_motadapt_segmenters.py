@@ -69,7 +69,7 @@ def test_motadapt_discrete_end_to_end(tmp_path: Path) -> None:
     frames, _ = clip(4)
     info = TeachInfo(protocol="hri", sequence_id="teaching/x/x1/translation/indoor",
                      frame_indices=(0, 1), dataset="ivos-synth", seed=5)
-    seg = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2))
+    seg = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2, steps=15))
     seg.teach(frames[:2], None, info)
     labels = seg.pseudo_labels()
     assert len(labels) == 2
@@ -86,7 +86,7 @@ def test_motadapt_discrete_end_to_end(tmp_path: Path) -> None:
     pos, neg = labels[0] == 1, labels[0] == 0
     assert p0[pos].mean() - p0[neg].mean() > b0[pos].mean() - b0[neg].mean()
     # deterministic: same config and seed, same output
-    again = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2))
+    again = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_segmenter="none", lr=1e-2, steps=15))
     again.teach(frames[:2], None, info)
     assert np.array_equal(again.segment(frames[3]), out)
 
@@ -186,3 +186,36 @@ def test_bundled_lite_weights_load_and_segment() -> None:
     frames, _ = clip(2)
     out = Baseline(BaselineConfig(device="cpu")).segment(frames[0])
     assert out.shape == (48, 64) and np.isfinite(out).all()
+
+
+def test_preset_adaptation_defaults(tmp_path: Path) -> None:
+    """lite: 50 steps, lr 1e-3, head x20, balanced loss; paper: the paper's 15 / 1e-5 plain."""
+    w = tiny_weights(tmp_path)
+    lite = MotAdaptDiscrete(_cfg(MotAdaptConfig, w))
+    assert (lite._steps(), lite._lr(), lite._head_lr_mult(), lite._balanced()) == (
+        50, 1e-3, 20.0, True)
+    paper = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, config="paper"))
+    assert (paper._steps(), paper._lr(), paper._head_lr_mult(), paper._balanced()) == (
+        15, 1e-5, 1.0, False)
+    mine = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, steps=7, lr=0.1, head_lr_mult=2,
+                                 loss="bootstrapped"))
+    assert (mine._steps(), mine._lr(), mine._head_lr_mult(), mine._balanced()) == (
+        7, 0.1, 2.0, False)
+
+
+def test_min_side_enlarges_small_frames_to_the_training_side(tmp_path: Path) -> None:
+    from baselines.motadapt.adapt import _resize
+
+    img = np.zeros((30, 40, 3), np.uint8)
+    assert _resize(img, 0, 80).shape == (60, 80, 3)
+    assert _resize(img, 0, 0).shape == (30, 40, 3) and _resize(img, 0, 20).shape == (30, 40, 3)
+    assert _resize(img, 20, 80).shape == (15, 20, 3)
+    w = tiny_weights(tmp_path)
+    frames, _ = clip(1)
+    seg = Baseline(_cfg(BaselineConfig, w, min_side=128))
+    assert seg._min_side == 128
+    out = seg.segment(frames[0])
+    assert out.shape == (48, 64) and out.dtype == np.float32
+    # -1: the long side the weights were trained at (the bundled lite ones: 320)
+    assert Baseline(BaselineConfig(device="cpu"))._min_side == 320
+    assert Baseline(_cfg(BaselineConfig, w))._min_side == 0  # no max_side in their meta
