@@ -92,11 +92,13 @@ def teacher_probs(teacher: Teacher, frames: Sequence[np.ndarray], device: torch.
 class Augment:
     """Random similarity transform per frame and step: scale factor in ``[1/scale, scale]``,
     rotation in ``[-degrees, degrees]``, shift up to ``shift`` of the frame size, mirror
-    with probability 0.5. Pixels moved in from outside the frame are ignored."""
+    with probability 0.5; ``copies`` transforms of every frame per step (one batch).
+    Pixels moved in from outside the frame are ignored."""
 
     scale: float = 1.7
     degrees: float = 20.0
     shift: float = 0.15
+    copies: int = 1
 
 
 def _warp(rng: np.random.Generator, aug: Augment, img: np.ndarray, tgt: np.ndarray,
@@ -149,7 +151,8 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     losses: list[float] = []
     for _ in range(steps):
         if augment is not None:
-            warped = [_warp(rng, augment, i, a, b) for i, a, b in zip(imgs, tgt, val, strict=True)]
+            warped = [_warp(rng, augment, i, a, b) for _ in range(augment.copies)
+                      for i, a, b in zip(imgs, tgt, val, strict=True)]
             x = to_tensor([w[0] for w in warped], device)
             t = torch.from_numpy(np.stack([w[1] for w in warped])).to(device)
             v = torch.from_numpy(np.stack([w[2] for w in warped])).to(device)

@@ -69,6 +69,8 @@ class MotAdaptConfig(BaselineConfig):
                                           "paper bootstrapped)"})
     augment: bool = field(default=True, metadata={"help": "random similarity transforms while "
                                                           "adapting"})
+    aug_copies: int = field(default=1, metadata={"help": "augmented copies of each teaching "
+                                                         "frame per step"})
     pos_threshold: float = field(default=0.8, metadata={"help": "positive threshold"})
     erosion: int = field(default=0, metadata={"help": "positive erosion, px (0 = dataset's)"})
     neg_distance: float = field(default=0.0, metadata={"help": "negative distance, px "
@@ -258,7 +260,8 @@ class _MotAdapt(_TorchSegmenter):
         self._student, self.losses = adapt_student(
             self._base, frames, targets, valids, steps=self._steps(), lr=self._lr(),
             seed=info.seed, device=self._device, max_side=self.config.max_side,
-            min_side=self._min_side, augment=Augment() if self.config.augment else None,
+            min_side=self._min_side,
+            augment=Augment(copies=self.config.aug_copies) if self.config.augment else None,
             balanced=self._balanced(), head_lr_mult=self._head_lr_mult())
 
     def pseudo_labels(self) -> list[np.ndarray]:

@@ -175,6 +175,12 @@ def test_augmented_adaptation_is_seeded_and_keeps_targets_aligned() -> None:
     _, l3 = adapt_student(base, frames, t, v, steps=10, lr=1e-2, seed=5, device=CPU,
                           augment=Augment())
     assert l3 != l1
+    # several augmented copies per step: one batch, still seeded
+    _, l4 = adapt_student(base, frames, t, v, steps=3, lr=1e-2, seed=4, device=CPU,
+                          augment=Augment(copies=3), balanced=True, head_lr_mult=5)
+    _, l5 = adapt_student(base, frames, t, v, steps=3, lr=1e-2, seed=4, device=CPU,
+                          augment=Augment(copies=3), balanced=True, head_lr_mult=5)
+    assert len(l4) == 3 and l4 == l5
 
 
 def test_bundled_lite_weights_load_and_segment() -> None:
