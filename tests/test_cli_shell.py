@@ -114,3 +114,8 @@ def test_help_imports_no_heavy_module() -> None:
     result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                             check=True)
     assert result.stdout.strip().splitlines()[-1] == "HEAVY="
+
+
+def test_each_verb_summary_fits_one_line_of_an_80_column_terminal() -> None:
+    width = max(len(v) for v in cli.VERBS) + 4
+    assert all(width + len(summary) <= 78 for _, summary in cli.VERBS.values())
