@@ -64,7 +64,17 @@ def test_every_method_row_of_the_paper_is_shipped() -> None:
         "FST", "CVOS", "CUT", "MPNet-V", "LVO", "Baseline", "MotAdapt"}
     assert e[("davis-2016", "unsupervised", "ARP")].scores["val"]["J-Recall"] == 91.1
     assert e[("fbms", "unsupervised", "LVO")].scores["test"] == {"P": 92.1, "R": 67.4, "F": 77.8}
-    assert all(x.kind == "reported" and x.dataset.fingerprint is None for x in e.values())
+    published = [x for (d, _, _), x in e.items() if d in ("ivos", "davis-2016", "fbms")]
+    assert all(x.kind == "reported" and x.dataset.fingerprint is None for x in published)
+
+
+def test_shipped_measured_entries_are_the_bundled_segmenters_on_the_synthetic_world() -> None:
+    measured = [x for x in shipped().values() if x.kind == "measured"]
+    assert {x.name for x in measured} == {"All-foreground", "Motion (DIS flow)", "Baseline",
+                                          "MotAdapt-1", "MotAdapt-2"}
+    assert {x.dataset.name for x in measured} == {"ivos-synth-small"}
+    assert len({x.dataset.fingerprint for x in measured}) == 1
+    assert all(x.protocol == "hri" and x.dataset.fingerprint for x in measured)
 
 
 def test_shipped_files_validate_against_json_schema_and_round_trip() -> None:
