@@ -219,10 +219,13 @@ class Index:
 
         pos = self._frame_position(seq, frame)
         path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][pos]
-        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        rgb = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10: decoded as RGB
+        img = cv2.imread(str(path), cv2.IMREAD_COLOR if rgb is None else rgb)
         if img is None:
             raise InputUnreadable("cannot read the frame image", file=path)
-        return np.ascontiguousarray(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
+        if rgb is None:
+            img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        return np.ascontiguousarray(img)
 
     def mask(self, seq: str, frame: int | str) -> np.ndarray:
         """uint8 (H, W) label map of an annotated frame: 0 background, ``object_id`` per

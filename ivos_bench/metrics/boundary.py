@@ -77,6 +77,12 @@ def seg2bmap(seg: NDArray[np.bool_]) -> NDArray[np.bool_]:
     return b
 
 
+def _bmap(m: NDArray[np.bool_], n: int) -> NDArray[np.bool_]:
+    """:func:`seg2bmap` of ``m`` holding ``n`` ones: a constant mask (empty or full, e.g.
+    an all-foreground prediction) has no boundary, so its map is not computed."""
+    return np.zeros(m.shape, bool) if n == 0 or n == m.size else seg2bmap(m)
+
+
 def _prf(fg_b: NDArray[np.bool_], gt_b: NDArray[np.bool_], radius: float
          ) -> tuple[float, float, float]:
     n_fg = int(np.count_nonzero(fg_b))
@@ -131,7 +137,7 @@ def score_masks(gt: NDArray[np.generic], pred: NDArray[np.generic],
     inter = int(np.count_nonzero(g & p))
     union = n_g + n_p - inter
     j = 1.0 if union == 0 else inter / union
-    precision, recall, f = _prf(seg2bmap(p), seg2bmap(g), radius)
+    precision, recall, f = _prf(_bmap(p, n_p), _bmap(g, n_g), radius)
     return MaskScores(j, f, precision, recall,
                       1.0 if n_p == 0 else inter / n_p, 1.0 if n_g == 0 else inter / n_g)
 

@@ -41,7 +41,9 @@ def prediction_labels(pred: NDArray[np.generic], object_ids: Sequence[int],
         if len(object_ids) != 1:
             raise IvosError("a binary prediction can only stand for one object, but "
                             f"{len(object_ids)} objects are scored", file=source, frame=frame)
-        return np.where(arr, np.uint8(object_ids[0]), np.uint8(0))
+        label = np.uint8(object_ids[0])
+        # 0/1 bytes of the bool map as they are (no copy) for id 1, else scaled
+        return arr.view(np.uint8) if label == 1 else arr.view(np.uint8) * label
     allowed = set(int(i) for i in (object_ids if allowed_ids is None else allowed_ids))
     if arr.size and np.issubdtype(arr.dtype, np.signedinteger) and int(arr.min()) < 0:
         raise IvosError(f"prediction has negative values (min {int(arr.min())}); object ids "
