@@ -78,9 +78,19 @@ def seg2bmap(seg: NDArray[np.bool_]) -> NDArray[np.bool_]:
 
 
 def _bmap(m: NDArray[np.bool_], n: int) -> NDArray[np.bool_]:
-    """:func:`seg2bmap` of ``m`` holding ``n`` ones: a constant mask (empty or full, e.g.
-    an all-foreground prediction) has no boundary, so its map is not computed."""
-    return np.zeros(m.shape, bool) if n == 0 or n == m.size else seg2bmap(m)
+    """:func:`seg2bmap` of ``m`` holding ``n`` ones. A constant mask (empty or full, e.g.
+    an all-foreground prediction) has no boundary; otherwise the map is computed on the
+    box of ``m`` grown by 1 (exact, as for the union box in the module docstring, with
+    r = 0), which matters when the other mask makes the union box much larger."""
+    if n == 0 or n == m.size:
+        return np.zeros(m.shape, bool)
+    box = _union_box(m, 1)
+    assert box is not None
+    if box[0].stop - box[0].start == m.shape[0] and box[1].stop - box[1].start == m.shape[1]:
+        return seg2bmap(m)
+    b = np.zeros(m.shape, bool)
+    b[box] = seg2bmap(m[box])
+    return b
 
 
 def _prf(fg_b: NDArray[np.bool_], gt_b: NDArray[np.bool_], radius: float
