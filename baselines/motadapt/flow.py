@@ -80,7 +80,9 @@ def flow_to_color(flow: np.ndarray, max_flow: float | None = None) -> np.ndarray
     """Colour-code ``flow`` (float (H, W, 2): u, v in pixels) as uint8 (H, W, 3) RGB.
 
     The magnitude is divided by ``max_flow`` when given, else by the image's largest
-    magnitude (+1e-5, so zero flow is white). Non-finite vectors are drawn black.
+    magnitude (+1e-5, so zero flow is white; and times 1 + 1e-6, so that float32 rounding
+    never puts the largest vector past radius 1, where the wheel darkens by 0.75).
+    Non-finite vectors are drawn black.
     """
     flow = np.asarray(flow, dtype=np.float32)
     if flow.ndim != 3 or flow.shape[2] != 2:
@@ -91,7 +93,7 @@ def flow_to_color(flow: np.ndarray, max_flow: float | None = None) -> np.ndarray
         u = np.where(bad, 0.0, u)
         v = np.where(bad, 0.0, v)
     if max_flow is None:
-        scale = float(np.sqrt(u * u + v * v).max(initial=0.0)) + 1e-5
+        scale = float(np.sqrt(u * u + v * v).max(initial=0.0)) * (1 + 1e-6) + 1e-5
     else:
         scale = float(max_flow)
     out = flow_uv_to_colors(u / scale, v / scale)

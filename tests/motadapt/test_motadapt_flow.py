@@ -112,3 +112,15 @@ def test_matches_float64_reference_within_one_level() -> None:
     flow = np.random.default_rng(1).normal(0, 4, (12, 15, 2)).astype(np.float32)
     diff = np.abs(flow_to_color(flow).astype(int) - _reference_color(flow).astype(int))
     assert diff.max() <= 1 and (diff > 0).mean() < 0.01
+
+
+@pytest.mark.parametrize("u, v", [(93.07263839482818, 248.2144576244333),
+                                  (285.3197870560922, -235.51366296831165),
+                                  (-198.00692911835233, -210.11067247472275)])
+def test_largest_vector_stays_on_the_wheel_for_large_flows(u: float, v: float) -> None:
+    # float32 rounding once put the normalised largest vector just past radius 1 (darkened)
+    flow = np.array([[[u, v], [0, 0]]], np.float64)
+    a = flow_to_color(flow).astype(int)
+    b = flow_to_color(flow * 1.0001).astype(int)
+    assert np.abs(a - b).max() <= 1
+    assert a[0, 0].max() == 255  # on the wheel's rim a channel is saturated
