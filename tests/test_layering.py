@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Top-level module or subpackage of ivos_bench -> layer (higher sits on top).
 LAYER = {
-    "errors": 0, "atomic": 0, "segmenter": 0, "resources": 0,
+    "errors": 0, "atomic": 0, "segmenter": 0, "resources": 0, "jsonfile": 0,
     "annotations": 1, "masks": 1, "trajectory": 1, "metrics": 1,
     "layouts": 2, "index": 2,
     "evaluate": 3,
@@ -20,8 +20,8 @@ LAYER = {
     "cli": 7,
 }
 #: Same-layer imports that are part of the design.
-SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("annotations", "masks"),
-                 ("index", "layouts"), ("submission", "leaderboard")}
+SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("jsonfile", "errors"),
+                 ("annotations", "masks"), ("index", "layouts"), ("submission", "leaderboard")}
 #: What baselines/ may import from ivos_bench: the plugin interface and the leaf helpers.
 BASELINE_OK = {"segmenter", "errors", "atomic"}
 

@@ -17,13 +17,13 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
+from ivos_bench.jsonfile import read_json_object
 
 if TYPE_CHECKING:
     from ivos_bench.index.api import Index
@@ -58,13 +58,8 @@ def load_protocols(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
     from ivos_bench.index.splits import builtin_dir
 
     p = Path(path) if path is not None else builtin_dir() / PROTOCOLS_FILE
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputUnreadable(f"cannot read the protocol definitions: {exc}", file=p) from exc
-    except ValueError as exc:
-        raise InputUnreadable(f"not valid JSON: {exc}", file=p) from exc
-    protos = data.get("protocols") if isinstance(data, dict) else None
+    data = read_json_object(p)
+    protos = data.get("protocols")
     if data.get("format") != "ivos-bench-protocols" or not isinstance(protos, dict):
         raise IvosError('not a protocols file ("format": "ivos-bench-protocols", "protocols")',
                         file=p)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.jsonfile import read_json_object
 
 RULE_KEYS = ("setting", "transformation", "illumination", "category", "instance", "task",
              "actor", "session", "group", "sequence", "imageset")
@@ -58,13 +59,8 @@ def _rule(value: Any, file: Path, split: str) -> dict[str, tuple[str, ...]]:
 def load_split_file(path: str | Path) -> SplitSet:
     """Read and check one split file."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from exc
-    except ValueError as exc:
-        raise InputUnreadable(f"not valid JSON: {exc}", file=path) from exc
-    if not isinstance(data, dict) or data.get("format") != SPLITS_FORMAT:
+    data = read_json_object(path)
+    if data.get("format") != SPLITS_FORMAT:
         raise IvosError(f'not a split file: "format" must be "{SPLITS_FORMAT}"', file=path)
     name, splits = data.get("name"), data.get("splits")
     if not isinstance(name, str) or not name or ":" in name:

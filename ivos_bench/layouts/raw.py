@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.jsonfile import read_json_object
 
 if TYPE_CHECKING:
     from ivos_bench.layouts.base import LoadedDataset
@@ -63,23 +64,6 @@ def is_raw_root(root: Path) -> bool:
     except (OSError, ValueError):
         return False
     return isinstance(data, dict) and data.get("layout") == "ivos-raw"
-
-
-def read_json_object(path: Path) -> dict[str, Any]:
-    """Read a JSON file that must hold an object; located errors otherwise."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from exc
-    try:
-        data = json.loads(text)
-    except ValueError as exc:
-        line = getattr(exc, "lineno", None)
-        raise InputUnreadable(f"not valid JSON: {getattr(exc, 'msg', exc)}", file=path,
-                              line=line) from exc
-    if not isinstance(data, dict):
-        raise IvosError("must hold a JSON object", file=path)
-    return data
 
 
 def read_dataset_meta(root: str | Path) -> dict[str, Any]:

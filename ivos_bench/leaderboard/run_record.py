@@ -4,13 +4,13 @@ when the index is at hand, the same dataset and the same protocol plan."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.jsonfile import read_json_object
 
 RUN_JSON = "run.json"
 SCORES = "scores.parquet"
@@ -62,14 +62,8 @@ def read_run(run_dir: str | Path) -> RunRecord:
     if not path.is_file():
         raise InputUnreadable("no run.json here: not a RUN_DIR written by `ivos-bench run`",
                               file=Path(run_dir))
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputUnreadable(f"cannot read: {exc}", file=path) from exc
-    except json.JSONDecodeError as exc:
-        raise InputUnreadable(f"not valid JSON: {exc.msg}", file=path, line=exc.lineno,
-                              column=exc.colno) from exc
-    if not isinstance(data, Mapping) or data.get("schema") != "ivos-bench-run":
+    data = read_json_object(path)
+    if data.get("schema") != "ivos-bench-run":
         raise IvosError('not a run record ("schema": "ivos-bench-run" expected)', file=path)
     if data.get("schema_version") != 1:
         raise IvosError(f"run.json schema_version {data.get('schema_version')!r}; this "

@@ -1,0 +1,29 @@
+"""Reading the project's small JSON files (session.json, split files, run.json, ...) with
+located errors: one place for the read, decode and "must be an object" checks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ivos_bench.errors import InputUnreadable, IvosError
+
+
+def read_json_object(path: str | Path) -> dict[str, Any]:
+    """The JSON object in ``path``. Unreadable file or invalid JSON: InputUnreadable naming
+    the file (and line, column); valid JSON that is not an object: IvosError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise InputUnreadable(f"cannot read: {reason}", file=path) from exc
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputUnreadable(f"not valid JSON: {exc.msg}", file=path, line=exc.lineno,
+                              column=exc.colno) from exc
+    if not isinstance(data, dict):
+        raise IvosError("must hold a JSON object", file=path)
+    return data
