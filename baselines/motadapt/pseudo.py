@@ -68,21 +68,26 @@ def normalise(prob: np.ndarray) -> np.ndarray:
     return (p - lo) / (hi - lo)
 
 
-def discrete_labels(prob: np.ndarray, params: PseudoParams = IVOS) -> np.ndarray:
+def discrete_labels(prob: np.ndarray, params: PseudoParams = IVOS,
+                    negative: np.ndarray | None = None) -> np.ndarray:
     """Discrete pseudo-labels of a teacher probability map (H, W).
 
     Positive: normalised probability > ``pos_threshold``, eroded by a square of side
     ``erosion``. Negative: Euclidean distance to the (un-eroded) confident mask greater
-    than ``neg_distance``. Everything else ignored; with no confident pixel all is ignored.
+    than ``neg_distance``, and every non-positive pixel of ``negative`` (bool (H, W): known
+    not to be the object, such as the human's), wherever it lies. Everything else
+    ignored; with no confident pixel all but ``negative`` is ignored.
     """
     p = normalise(prob)
     confident = p > params.pos_threshold
     labels = np.full(p.shape, IGNORE, np.uint8)
+    if negative is not None:
+        labels[np.asarray(negative, bool)] = 0
     if not confident.any():
         return labels
     dist = ndimage.distance_transform_edt(~confident)
     labels[dist > params.neg_distance] = 0
-    positive = confident
+    positive = confident if negative is None else confident & ~np.asarray(negative, bool)
     if params.erosion > 1:
         positive = ndimage.binary_erosion(confident, structure=np.ones((params.erosion,) * 2, bool),
                                           border_value=1)

@@ -77,6 +77,10 @@ class MotAdaptConfig(BaselineConfig):
                                                                "(0 = dataset's)"})
     human_segmenter: str = field(default="baselines.motadapt.human:skin_mask",
                                  metadata={"help": "module:callable or none"})
+    human_label: Literal["ignore", "negative"] = field(
+        default="ignore", metadata={"help": "discrete label of the human's pixels within "
+                                            "neg_distance of the object: ignore (as the "
+                                            "public code) or negative"})
     flow_preset: Literal["ultrafast", "fast", "medium"] = field(
         default="fast", metadata={"help": "OpenCV DIS optical-flow preset"})
 
@@ -248,7 +252,8 @@ class _MotAdapt(_TorchSegmenter):
             human = np.asarray(self._human(frame), bool)
             p = remove_human(prob, human)
             if self.discrete:
-                labels = discrete_labels(p, params)
+                known = human if self.config.human_label == "negative" else None
+                labels = discrete_labels(p, params, negative=known)
                 targets.append((labels == 1).astype(np.float32))
                 valids.append(labels != 255)
             else:

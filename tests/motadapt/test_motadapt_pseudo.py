@@ -63,6 +63,27 @@ def test_human_removed_before_labelling() -> None:
     assert (labels[41:59, 41:48] == 1).all()
 
 
+def test_human_pixels_are_negatives_even_next_to_the_object() -> None:
+    prob = _blob()
+    hand = np.zeros_like(prob, bool)
+    hand[45:55, 60:66] = True  # a hand touching the confident square's right side
+    p = remove_human(prob, hand)
+    ignored_near = discrete_labels(p, PseudoParams(0.8, 3, 20.0))
+    known = discrete_labels(p, PseudoParams(0.8, 3, 20.0), negative=hand)
+    assert (ignored_near[hand] == 255).all()  # within 20 px of the object: ignored
+    assert (known[hand] == 0).all()
+    assert ((known == ignored_near) | hand).all()  # nothing else changes
+    # a human pixel the teacher is confident about is still not a positive
+    hand_on_object = np.zeros_like(prob, bool)
+    hand_on_object[50:52, 50:52] = True
+    lab = discrete_labels(prob, PseudoParams(0.8, 1, 20.0), negative=hand_on_object)
+    assert (lab[hand_on_object] == 0).all() and lab[45, 45] == 1
+    # with no confident pixel at all, the known negatives are still negatives
+    diagonal = np.eye(5, 6, dtype=bool)
+    flat = discrete_labels(np.full((5, 6), 0.3, np.float32), negative=diagonal)
+    assert (flat[diagonal] == 0).all() and (flat[~diagonal] == 255).all()
+
+
 def test_continuous_target_is_normalised_probability() -> None:
     t = continuous_target(_blob())
     assert t.max() == pytest.approx(1.0) and t.min() == pytest.approx(0.0)

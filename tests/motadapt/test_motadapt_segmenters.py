@@ -104,6 +104,11 @@ def test_motadapt_continuous_and_pluggable_human_segmenter(tmp_path: Path) -> No
     assert all((lab == 255).all() for lab in all_human.pseudo_labels())
     base = Baseline(_cfg(BaselineConfig, w))
     assert np.allclose(all_human.segment(frames[2]), base.segment(frames[2]), atol=1e-6)
+    # human_label=negative: the human's pixels are negatives instead
+    known = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, human_label="negative",
+                                  human_segmenter="motadapt_fixtures:everything_human"))
+    known.teach(frames[:2], None, TeachInfo(protocol="hri", sequence_id="s"))
+    assert all((lab == 0).all() for lab in known.pseudo_labels())
 
 
 def test_teacher_segments_video_with_motion(tmp_path: Path) -> None:
