@@ -7,9 +7,10 @@ import click
 
 @click.command("synth")
 @click.argument("out", type=click.Path(file_okay=False, path_type=str))
-@click.option("--preset", type=click.Choice(["tiny", "small", "full"]), default="small",
+@click.option("--preset", type=click.Choice(["tiny", "small", "medium", "full"]), default="small",
               show_default=True,
-              help="World size: tiny (tests), small (demo), full (paper counts).")
+              help="World size: tiny (tests), small (demo), medium (twice small's taught "
+                   "instances and tasks), full (paper counts).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Random seed; same seed -> same bytes.")
 @click.option("--layout", type=click.Choice(["raw", "release", "davis"]), default="raw",

@@ -264,3 +264,10 @@ def test_existing_output_is_refused_and_failures_leave_nothing(tmp_path: Path,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["world"]
     with pytest.raises(IvosError, match="unknown preset"):
         generate(tmp_path / "x", "huge", 0, "raw")
+
+
+def test_cli_offers_every_preset() -> None:
+    from ivos_bench.cli.synth import synth
+
+    preset_option = next(p for p in synth.params if p.name == "preset")
+    assert list(preset_option.type.choices) == list(PRESETS)  # type: ignore[attr-defined]
