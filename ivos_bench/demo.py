@@ -61,14 +61,28 @@ class DemoResult:
     seconds: float = 0.0
 
 
+def _generator_of(world: Path) -> tuple[str, int] | None:
+    """(preset, seed) that made the synthetic world in ``world``, None when there is none
+    (or its dataset.json does not say)."""
+    try:
+        gen = json.loads((world / "dataset.json").read_text(encoding="utf-8"))["generator"]
+        return str(gen["preset"]), int(gen["seed"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def _world(base: Path, preset: str, seed: int, regenerate: bool,
            log: Callable[[str], None]) -> Path:
     from ivos_bench.synth import generate
 
     world = base / "world"
-    if world.is_dir() and (world / "dataset.json").is_file() and not regenerate:
+    made_by = _generator_of(world)
+    if made_by == (preset, seed) and not regenerate:
         log(f"world: {world} (cached; --regenerate to rebuild)")
         return world
+    if made_by is not None and made_by != (preset, seed):
+        log(f"world: {world} holds preset {made_by[0]} seed {made_by[1]}; regenerating it "
+            f"as preset {preset} seed {seed}")
     r = generate(world, preset, seed, "raw", force=True)
     log(f"world: {world}: {r.sequences} sequences, {r.frames} frames, {r.annotated_frames} "
         f"annotated, {r.regions} regions in {r.seconds:.1f} s")

@@ -43,6 +43,30 @@ def test_cached_world_is_reused(tmp_path: Path) -> None:
     assert any("cached" in ln for ln in lines)
 
 
+def test_a_cached_world_of_another_preset_or_seed_is_regenerated(tmp_path: Path) -> None:
+    base = tmp_path / "demo"
+    run_demo(base, preset="tiny", segmenters=("all-foreground",), log=lambda _: None)
+    lines: list[str] = []
+    run_demo(base, preset="tiny", seed=3, segmenters=("all-foreground",), log=lines.append)
+    assert any("holds preset tiny seed 0; regenerating" in ln for ln in lines)
+    gen = json.loads((base / "world" / "dataset.json").read_text())["generator"]
+    assert (gen["preset"], gen["seed"]) == ("tiny", 3)
+
+
+def test_cli_demo_takes_a_preset(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from ivos_bench.cli import cli
+
+    out = tmp_path / "d"
+    res = CliRunner().invoke(cli, ["demo", "-o", str(out), "--preset", "tiny",
+                                    "--segmenter", "all-foreground"])
+    assert res.exit_code == 0, res.output
+    info = json.loads((out / "index" / "meta" / "info.json").read_text())
+    assert info["name"] == "ivos-synth-tiny"
+    assert (out / "runs" / "all-foreground" / "run.json").is_file()
+
+
 def test_miou_table_puts_paper_numbers_beside_ours() -> None:
     ours = {"motadapt-discrete": {"scale": 71.0, "rotation": 50.0, "tasks": 41.0}}
     table = format_miou_table(ours)

@@ -13,7 +13,10 @@ _SPECS = ("all-foreground", "motion", "baseline", "motadapt-continuous", "motada
 @click.command("demo")
 @click.option("-o", "--out", "out", type=click.Path(file_okay=False, path_type=Path),
               default=None, help="Demo folder [default: $IVOS_BENCH_CACHE or "
-              "~/.cache/ivos-bench/demo, then small-seed<SEED>].")
+              "~/.cache/ivos-bench/demo, then <PRESET>-seed<SEED>].")
+@click.option("--preset", type=click.Choice(["tiny", "small", "medium"]), default="small",
+              show_default=True, help="World size: tiny (under a minute), small (a few minutes), "
+              "medium (twice small's taught instances, about twice the time).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the world and runs.")
 @click.option("--regenerate", "--force", "regenerate", is_flag=True,
               help="Regenerate the synthetic world even if it is cached.")
@@ -21,13 +24,14 @@ _SPECS = ("all-foreground", "motion", "baseline", "motadapt-continuous", "motada
               help="Worker processes per run.")
 @click.option("--segmenter", "segmenters", multiple=True, type=click.Choice(_SPECS),
               help="Run only these segmenters (repeatable) [default: all].")
-def demo(out: Path | None, seed: int, regenerate: bool, workers: int,
+def demo(out: Path | None, preset: str, seed: int, regenerate: bool, workers: int,
          segmenters: tuple[str, ...]) -> None:
-    """Run the whole path on the small synthetic world: generate it (once, cached), index
-    it and print its summary, run the simple baselines and MotAdapt under the hri protocol
-    and print their mIoU beside the paper's, add the runs to a leaderboard in the demo
-    folder and render it, and write a rerun recording of one taught instance."""
+    """Run the whole path on the small (or --preset) synthetic world: generate it (once,
+    cached), index it and print its summary, run the simple baselines and MotAdapt under
+    the hri protocol and print their mIoU beside the paper's, add the runs to a
+    leaderboard in the demo folder and render it, and write a rerun recording of one
+    taught instance."""
     from ivos_bench.demo import run_demo
 
-    run_demo(out, seed=seed, regenerate=regenerate, workers=workers,
+    run_demo(out, preset=preset, seed=seed, regenerate=regenerate, workers=workers,
              segmenters=segmenters or None, log=click.echo)
