@@ -64,10 +64,16 @@ class DemoResult:
 def _generator_of(world: Path) -> tuple[str, int] | None:
     """(preset, seed) that made the synthetic world in ``world``, None when there is none
     (or its dataset.json does not say)."""
+    from ivos_bench.errors import IvosError
+    from ivos_bench.jsonfile import read_json_object
+
+    path = world / "dataset.json"
+    if not path.is_file():
+        return None
     try:
-        gen = json.loads((world / "dataset.json").read_text(encoding="utf-8"))["generator"]
+        gen = read_json_object(path)["generator"]
         return str(gen["preset"]), int(gen["seed"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (IvosError, KeyError, TypeError, ValueError):
         return None
 
 

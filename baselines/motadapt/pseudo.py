@@ -74,24 +74,28 @@ def discrete_labels(prob: np.ndarray, params: PseudoParams = IVOS,
 
     Positive: normalised probability > ``pos_threshold``, eroded by a square of side
     ``erosion``. Negative: Euclidean distance to the (un-eroded) confident mask greater
-    than ``neg_distance``, and every non-positive pixel of ``negative`` (bool (H, W): known
-    not to be the object, such as the human's), wherever it lies. Everything else
-    ignored; with no confident pixel all but ``negative`` is ignored.
+    than ``neg_distance``, and every pixel of ``negative`` (bool (H, W): known not to be
+    the object, such as the human's), wherever it lies and however confident the teacher
+    is there. Everything else ignored; with no confident pixel all but ``negative`` is
+    ignored.
     """
     p = normalise(prob)
     confident = p > params.pos_threshold
     labels = np.full(p.shape, IGNORE, np.uint8)
-    if negative is not None:
-        labels[np.asarray(negative, bool)] = 0
+    known = None if negative is None else np.asarray(negative, bool)
     if not confident.any():
+        if known is not None:
+            labels[known] = 0
         return labels
     dist = ndimage.distance_transform_edt(~confident)
     labels[dist > params.neg_distance] = 0
-    positive = confident if negative is None else confident & ~np.asarray(negative, bool)
+    positive = confident
     if params.erosion > 1:
         positive = ndimage.binary_erosion(confident, structure=np.ones((params.erosion,) * 2, bool),
                                           border_value=1)
     labels[positive] = 1
+    if known is not None:
+        labels[known] = 0
     return labels
 
 

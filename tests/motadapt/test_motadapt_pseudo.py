@@ -78,6 +78,8 @@ def test_human_pixels_are_negatives_even_next_to_the_object() -> None:
     hand_on_object[50:52, 50:52] = True
     lab = discrete_labels(prob, PseudoParams(0.8, 1, 20.0), negative=hand_on_object)
     assert (lab[hand_on_object] == 0).all() and lab[45, 45] == 1
+    eroded = discrete_labels(prob, PseudoParams(0.8, 3, 20.0), negative=hand_on_object)
+    assert (eroded[hand_on_object] == 0).all() and eroded[45, 45] == 1
     # with no confident pixel at all, the known negatives are still negatives
     diagonal = np.eye(5, 6, dtype=bool)
     flat = discrete_labels(np.full((5, 6), 0.3, np.float32), negative=diagonal)
