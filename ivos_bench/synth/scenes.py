@@ -113,9 +113,13 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
                     illumination: str, num_frames: int, height: int, width: int,
                     distractors: list[tuple[str, str]], quality: int = 90) -> list[Frame]:
     """A teaching session: a hand moves ``instance`` with ``transformation`` in front of a
-    cluttered room holding the static ``distractors`` (category, instance)."""
+    cluttered room holding the static ``distractors`` (category, instance).
+
+    Every teaching session of a world is recorded in the same room (one per ``seed``):
+    the robot's camera stands in one lab, as IVOS's did; only the light (``illumination``),
+    the distractors on the table and the sensor noise differ between sessions."""
     rng = stable_rng(seed, "teaching", instance, transformation, illumination)
-    bg = room(stable_rng(seed, "room", transformation, illumination), height, width)
+    bg = room(stable_rng(seed, "room"), height, width)
     sil, look = silhouette(category), appearance(seed, category, instance)
     base = _object_height(height, width, sil.aspect, 0.34, look.size)
     xs = [0.12, 0.88, 0.3, 0.7][: len(distractors)]

@@ -104,6 +104,27 @@ def test_same_instance_looks_the_same_across_sessions_and_differs_from_others() 
     assert a[2] - c[2] > 20
 
 
+def test_teaching_sessions_share_the_lab_and_other_worlds_do_not() -> None:
+    """The robot's camera stands in one room: away from the objects and the hand, two
+    sessions of a world differ only by sensor noise; another world seed is another room."""
+    def scene(transformation: str, seed: int = 3):  # type: ignore[no-untyped-def]
+        return render_teaching(seed, "bottle", "bottle1", transformation, "daylight", 2, H, W,
+                               [])[0]
+
+    def background(frame) -> np.ndarray:  # type: ignore[no-untyped-def]
+        fg = np.zeros((H, W), bool)
+        for o in frame.objects:
+            fg |= o.mask
+        return ~fg
+
+    a, b, c = scene("translation"), scene("scale"), scene("translation", seed=4)
+    both = background(a) & background(b)
+    diff = np.abs(a.image.astype(np.float32) - b.image.astype(np.float32))[both]
+    assert diff.mean() < 8  # daylight sensor noise: std 3 per image
+    other = np.abs(a.image.astype(np.float32) - c.image.astype(np.float32))
+    assert other[background(a) & background(c)].mean() > 20
+
+
 def test_tasks_move_the_manipulated_object_and_leave_the_others_still() -> None:
     objects = [("bottle", "bottle1"), ("mug", "mug1"), ("bowl", "bowl1")]
     paths = {}
