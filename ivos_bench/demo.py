@@ -61,9 +61,10 @@ class DemoResult:
     seconds: float = 0.0
 
 
-def _generator_of(world: Path) -> tuple[str, int] | None:
-    """(preset, seed) that made the synthetic world in ``world``, None when there is none
-    (or its dataset.json does not say)."""
+def _generator_of(world: Path) -> tuple[str, int, int] | None:
+    """(preset, seed, world version) that made the synthetic world in ``world`` (version 1:
+    the generator before it recorded one), None when there is none (or its dataset.json
+    does not say)."""
     from ivos_bench.errors import IvosError
     from ivos_bench.jsonfile import read_json_object
 
@@ -72,23 +73,26 @@ def _generator_of(world: Path) -> tuple[str, int] | None:
         return None
     try:
         gen = read_json_object(path)["generator"]
-        return str(gen["preset"]), int(gen["seed"])
+        return str(gen["preset"]), int(gen["seed"]), int(gen.get("world_version", 1))
     except (IvosError, KeyError, TypeError, ValueError):
         return None
 
 
 def _world(base: Path, preset: str, seed: int, regenerate: bool,
            log: Callable[[str], None]) -> Path:
-    from ivos_bench.synth import generate
+    from ivos_bench.synth import WORLD_VERSION, generate
 
     world = base / "world"
     made_by = _generator_of(world)
-    if made_by == (preset, seed) and not regenerate:
+    if made_by == (preset, seed, WORLD_VERSION) and not regenerate:
         log(f"world: {world} (cached; --regenerate to rebuild)")
         return world
-    if made_by is not None and made_by != (preset, seed):
+    if made_by is not None and made_by[:2] != (preset, seed):
         log(f"world: {world} holds preset {made_by[0]} seed {made_by[1]}; regenerating it "
             f"as preset {preset} seed {seed}")
+    elif made_by is not None and made_by[2] != WORLD_VERSION:
+        log(f"world: {world} was drawn by another version of the generator (world version "
+            f"{made_by[2]}, now {WORLD_VERSION}); regenerating it")
     r = generate(world, preset, seed, "raw", force=True)
     log(f"world: {world}: {r.sequences} sequences, {r.frames} frames, {r.annotated_frames} "
         f"annotated, {r.regions} regions in {r.seconds:.1f} s")

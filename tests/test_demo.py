@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from ivos_bench.demo import format_miou_table, run_demo
+from ivos_bench.synth import WORLD_VERSION
 
 
 def test_demo_runs_end_to_end_on_the_tiny_world(tmp_path: Path) -> None:
@@ -51,6 +52,19 @@ def test_a_cached_world_of_another_preset_or_seed_is_regenerated(tmp_path: Path)
     assert any("holds preset tiny seed 0; regenerating" in ln for ln in lines)
     gen = json.loads((base / "world" / "dataset.json").read_text())["generator"]
     assert (gen["preset"], gen["seed"]) == ("tiny", 3)
+
+
+def test_a_cached_world_of_an_older_generator_is_regenerated(tmp_path: Path) -> None:
+    base = tmp_path / "demo"
+    run_demo(base, preset="tiny", segmenters=("all-foreground",), log=lambda _: None)
+    path = base / "world" / "dataset.json"
+    meta = json.loads(path.read_text())
+    del meta["generator"]["world_version"]  # as the generator wrote it before version 2
+    path.write_text(json.dumps(meta))
+    lines: list[str] = []
+    run_demo(base, preset="tiny", segmenters=("all-foreground",), log=lines.append)
+    assert any("world version 1, now" in ln and "regenerating" in ln for ln in lines)
+    assert json.loads(path.read_text())["generator"]["world_version"] == WORLD_VERSION
 
 
 def test_cli_demo_takes_a_preset(tmp_path: Path) -> None:

@@ -15,8 +15,9 @@ from pathlib import Path
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
 from ivos_bench.synth.presets import PRESETS, Preset, get_preset
+from ivos_bench.synth.writers import WORLD_VERSION
 
-__all__ = ["LAYOUTS", "PRESETS", "Preset", "SynthResult", "generate"]
+__all__ = ["LAYOUTS", "PRESETS", "WORLD_VERSION", "Preset", "SynthResult", "generate"]
 
 LAYOUTS = ("raw", "release", "davis")
 

@@ -129,12 +129,18 @@ def _write_session(root: Path, rel: str, meta: dict[str, Any], frames: list[Fram
     counts.add(len(frames), sum(annotated), len(project.regions))
 
 
+#: Version of what the generator draws: bumped whenever the same preset and seed give a
+#: different world (2: one room for every teaching session), so that cached worlds of an
+#: older generator are recognised (``generator.world_version`` in dataset.json).
+WORLD_VERSION = 2
+
+
 def _dataset_json(preset: Preset, seed: int, layout: str) -> str:
     return _json({"layout": "ivos-raw", "layout_version": 1, "name": f"ivos-synth-{preset.name}",
                   "description": f"synthetic IVOS world ({preset.name} preset, seed {seed})",
                   "fps": preset.fps,
                   "generator": {"tool": "ivos-bench synth", "preset": preset.name, "seed": seed,
-                                "layout": layout}})
+                                "layout": layout, "world_version": WORLD_VERSION}})
 
 
 def render_teaching_spec(spec: TeachingSpec, preset: Preset, seed: int) -> list[Frame]:

@@ -15,7 +15,7 @@ from ivos_bench.annotations import read_via
 from ivos_bench.annotations.raster import polygon_mask
 from ivos_bench.errors import IvosError
 from ivos_bench.masks import read_label_png
-from ivos_bench.synth import generate, robot
+from ivos_bench.synth import WORLD_VERSION, generate, robot
 from ivos_bench.synth.presets import PRESETS
 from ivos_bench.synth.scenes import render_davis, robot_camera
 from ivos_bench.synth.world import plan_davis, plan_tasks, plan_teaching
@@ -156,7 +156,7 @@ def test_raw_metadata_follows_the_layout_doc(tiny_worlds) -> None:
     ds = json.loads((root / "dataset.json").read_text())
     assert ds["layout"] == "ivos-raw" and ds["layout_version"] == 1
     assert ds["generator"] == {"tool": "ivos-bench synth", "preset": "tiny", "seed": 0,
-                               "layout": "raw"}
+                               "layout": "raw", "world_version": WORLD_VERSION}
     sessions = sorted(p.parent.relative_to(root) for p in root.rglob("session.json"))
     assert len(sessions) == len(plan_teaching(TINY, 0)) + len(plan_tasks(TINY, 0))
     for rel in sessions:
