@@ -1,7 +1,7 @@
 """The headline measurement (docs/motadapt.md, "Reproducing the paper's IVOS finding"): the
 shipped `measured--ivos-synth-small--hri--*` leaderboard rows hold the paper's order, and
 the demo's runs of the bundled MotAdapt segmenters on the small world, seed 0, still
-measure them. Takes about two minutes on 2 CPU cores."""
+measure them. The second takes under three minutes on 2 CPU cores."""
 
 from __future__ import annotations
 
