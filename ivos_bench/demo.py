@@ -66,13 +66,12 @@ def _generator_of(world: Path) -> tuple[str, int, int] | None:
     the generator before it recorded one), None when there is none (or its dataset.json
     does not say)."""
     from ivos_bench.errors import IvosError
-    from ivos_bench.jsonfile import read_json_object
+    from ivos_bench.layouts.raw import read_dataset_meta
 
-    path = world / "dataset.json"
-    if not path.is_file():
+    if not (world / "dataset.json").is_file():
         return None
     try:
-        gen = read_json_object(path)["generator"]
+        gen = read_dataset_meta(world)["generator"]
         return str(gen["preset"]), int(gen["seed"]), int(gen.get("world_version", 1))
     except (IvosError, KeyError, TypeError, ValueError):
         return None

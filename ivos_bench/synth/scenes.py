@@ -5,6 +5,7 @@ DAVIS-style generic training videos. Each renders to in-memory :class:`Frame` s 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -82,6 +83,15 @@ def _place_static(seed: int, pool: list[tuple[str, str]], h: int, w: int, table_
     return ents
 
 
+@lru_cache(maxsize=4)
+def _lab(seed: int, height: int, width: int) -> np.ndarray:
+    """The room of every teaching session of world ``seed`` (read-only: draw on a copy).
+    Drawn once per world and frame size, not once per session."""
+    bg = room(stable_rng(seed, "room"), height, width)
+    bg.flags.writeable = False
+    return bg
+
+
 def teaching_pose(transformation: str, t: float, h: int, w: int, base: float,
                   phase: float, turn: float) -> Pose:
     """The taught object's pose at time fraction ``t`` in [0, 1] of a ``transformation``
@@ -119,7 +129,7 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
     the robot's camera stands in one lab, as IVOS's did; only the light (``illumination``),
     the distractors on the table and the sensor noise differ between sessions."""
     rng = stable_rng(seed, "teaching", instance, transformation, illumination)
-    bg = room(stable_rng(seed, "room"), height, width)
+    bg = _lab(seed, height, width)
     sil, look = silhouette(category), appearance(seed, category, instance)
     base = _object_height(height, width, sil.aspect, 0.34, look.size)
     xs = [0.12, 0.88, 0.3, 0.7][: len(distractors)]
