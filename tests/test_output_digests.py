@@ -1,0 +1,100 @@
+"""The bytes users keep stay the same: predictions, probabilities and per-frame scores of
+runs on the tiny synthetic world, and an evaluation's CSV tables, against digests recorded
+before the harness and metrics were restructured (issue 14).
+
+Only segmenters whose output is fixed by construction (numpy, no float kernels that a CPU
+or library version may change) are pinned here: ``oracle`` and ``all-foreground``, under
+every protocol, on the raw and the DAVIS layouts (merged task sequences, per-object
+semi-supervised units). A legitimate change of the bytes (a new PNG encoder, a new score
+column) re-records these numbers in the same commit and says why.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import pytest
+from digests import run_digest, scores_digest
+
+#: (layout, segmenter, protocol) -> digests of RUN_DIR (tests/digests.py: run_digest).
+RECORDED: dict[tuple[str, str, str], dict[str, str]] = {
+    ("raw", "all-foreground", "hri"): {
+        "files": "ce1a4425d706db4c0d89109e9d2ea264111dfdf8349bb1e1007cfcba5eda197f",
+        "scores": "3e42787f9e94a2d6d47716dccc572a26f6a5a1bd8df58e641d3c70fa7020d6f9"},
+    ("raw", "all-foreground", "unsupervised"): {
+        "files": "7fb6f1e857ac8561df11a2dd520e244cd698b623490729e20d1efe85882b8049",
+        "scores": "4161bb733b99101db5054da2bace87b2ab43e586e491385d989f04cf1b039564"},
+    ("raw", "all-foreground", "semi-supervised"): {
+        "files": "af7a0b1b3cca25d7adef98b88269e9017eb7723c8922ccf3a0a262309d779aa6",
+        "scores": "a43ffce55d78dda1210d8171def5a583645a7de08c3b07053d475e5c29af0072"},
+    ("raw", "oracle", "hri"): {
+        "files": "3d1d939ed9bcc2dc94e0883d81363c23b6e11dcfdb0777a0c28bcd5717ebd3f4",
+        "scores": "371441b475dcf861c1465db4374e8d43064dfe7d1f59bb6c73088bfbeb5feaaa"},
+    ("raw", "oracle", "unsupervised"): {
+        "files": "cc846086dc746345feeae41eafdedfdb460d5a4be496e7d18653a136a9336ab8",
+        "scores": "ef5944b0023a72ceb7187d6e9912e3d12e82ceb23118f8e21626c7ea1d9a51c7"},
+    ("raw", "oracle", "semi-supervised"): {
+        "files": "cb6f37ce8deb63b71317bd491abe82b9b66c9d380577d6431afda339c1dbc77b",
+        "scores": "593b85f4dd8fc73d6d890c46c8d65fe943c51fb2dea068ac25ed89ec237ef00c"},
+    ("davis", "all-foreground", "unsupervised"): {
+        "files": "c794a7e6c876df83ef857eae9ee36998102387de69582b8c80d1d4e10a112d48",
+        "scores": "ada83fff0d7f008b9786abfd56dbdd9352adc1e05bbe28e60a82121ac197bfc2"},
+    ("davis", "all-foreground", "semi-supervised"): {
+        "files": "2bbc9fd2e69adef2220f0d4fe4280cee59dfb5427c191382a7ea894b3f862bda",
+        "scores": "9e769938c36b7469cea9a7a9517e4aff78e0adab1f2f7f5748c82ef635cd6abe"},
+    ("davis", "oracle", "unsupervised"): {
+        "files": "c6ccb554ebcb3570068eac65c72c74d98be07619c1c80c139c14ed1f71f027d9",
+        "scores": "dc1d14a80f6cbcdfc042b1cb776d5be065aa29ad17956f0e8c7f54a68aab455b"},
+    ("davis", "oracle", "semi-supervised"): {
+        "files": "62523756ba984188d992c586b4f7745869df28643dd0fd10f154d1cf01b048b1",
+        "scores": "db9e193a14e1737291a5496274ca7e078a538d10b9fccfb88621e71dede7761e"},
+}
+#: Digests of ``evaluate`` on the all-foreground hri predictions: CSV bytes and the scores' values.
+RECORDED_EVALUATION: dict[str, str] = {
+    "global_results.csv": "383ec719876abcffcc70cbe021c62e8d1b6ec50d4063c5affc9671b727d6e245",
+    "per-sequence_results.csv": "d54e4a05a58d569ff3aa5203b7eda755072ea071f7b875f8488d73ccf7e4849b",
+    "scores": "9366154735a14d87abfdf61682feb098f553d73f0254b2bd00c09fd9d5ae94f7",
+    "summary": "e9fc6a794bd89251ce88052c37cf64d230b894193b649e73050fd651ead126b4",
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_indexes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    from ivos_bench.index.build import build_index
+    from ivos_bench.synth import generate
+
+    base = tmp_path_factory.mktemp("digests")
+    out = {}
+    for layout in ("raw", "davis"):
+        generate(base / layout, "tiny", 0, layout, progress=False)
+        build_index(base / layout, base / f"{layout}.index", progress=False)
+        out[layout] = base / f"{layout}.index"
+    return out
+
+
+@pytest.mark.parametrize("case", sorted(RECORDED), ids=lambda c: "-".join(c))
+def test_run_outputs_keep_their_bytes(case: tuple[str, str, str], tiny_indexes: dict[str, Path],
+                                      tmp_path: Path) -> None:
+    from ivos_bench.harness import run_segmenter
+
+    layout, spec, protocol = case
+    result = run_segmenter(tiny_indexes[layout], spec, protocol, tmp_path / "run",
+                           save_probabilities=True, progress=False)
+    assert result.ok
+    assert run_digest(tmp_path / "run") == RECORDED[case]
+
+
+def test_evaluation_tables_keep_their_bytes(tiny_indexes: dict[str, Path],
+                                            tmp_path: Path) -> None:
+    from ivos_bench.evaluate import evaluate_results
+    from ivos_bench.harness import run_segmenter
+
+    run_segmenter(tiny_indexes["raw"], "all-foreground", "hri", tmp_path / "run", progress=False)
+    res = evaluate_results(tiny_indexes["raw"], tmp_path / "run" / "predictions", "hri")
+    res.write(tmp_path / "eval")
+    got = {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+           for p in sorted((tmp_path / "eval").glob("*.csv"))}
+    got["scores"] = scores_digest(res.scores)
+    got["summary"] = hashlib.sha256(res.format_table().encode()).hexdigest()
+    assert got == RECORDED_EVALUATION
