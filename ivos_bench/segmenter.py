@@ -21,8 +21,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-#: The benchmark protocols (definitions in splits/, docs/protocols.md).
-PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
+from ivos_bench.vocab import PROTOCOLS
+
+__all__ = ["ORACLE_KEY", "PROTOCOLS", "NoConfig", "Segmenter", "TeachInfo"]
 
 #: Key of ``TeachInfo.extras`` under which oracle segmenters (``is_oracle = True``) get
 #: ground-truth access: a callable ``oracle(sequence_id, frame_index) -> bool (H, W)``, the
@@ -77,7 +78,7 @@ class Segmenter:
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
-    protocols: ClassVar[tuple[str, ...]] = ("hri", "unsupervised", "semi-supervised")
+    protocols: ClassVar[tuple[str, ...]] = PROTOCOLS
     Config: ClassVar[type] = NoConfig
     is_oracle: ClassVar[bool] = False
 

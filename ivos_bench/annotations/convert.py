@@ -10,8 +10,7 @@ from ivos_bench.annotations.via_read import read_via
 from ivos_bench.annotations.via_write import render_via
 from ivos_bench.atomic import write_text
 from ivos_bench.errors import IvosError
-
-TARGETS = ("via1", "via2", "via3", "coco")
+from ivos_bench.vocab import CONVERT_TARGETS
 
 
 @dataclass(frozen=True)
@@ -33,8 +32,8 @@ def convert_file(src: str | Path, to: str, out: str | Path, *, fmt: str = "json"
     ``via2``, ``via3`` in ``fmt`` json|csv, or ``coco`` with RLE masks). COCO needs image
     sizes from the headers in ``images`` or ``width``/``height`` for all. Nothing is
     written when anything fails (IvosError)."""
-    if to not in TARGETS:
-        raise IvosError(f"unknown target {to!r} (use {', '.join(TARGETS)})")
+    if to not in CONVERT_TARGETS:
+        raise IvosError(f"unknown target {to!r} (use {', '.join(CONVERT_TARGETS)})")
     if Path(out).resolve() == Path(src).resolve():
         raise IvosError("output would overwrite the input", file=out)
     project = read_via(src, fps=fps)

@@ -37,6 +37,7 @@ from ivos_bench.annotations.model import (
 )
 from ivos_bench.atomic import write_text
 from ivos_bench.errors import IvosError
+from ivos_bench.vocab import VIA_FORMATS, VIA_VERSIONS
 
 VIA3_SHAPE_ID = {kind: sid for sid, kind in VIA3_SHAPE_IDS.items()}
 VIA2_DATA_FORMAT_VERSION = "2.0.10"
@@ -371,8 +372,8 @@ def render_via(project: ViaProject, version: int = 2, fmt: str = "json", *,
                variant: str | None = None, fps: float | None = None) -> str:
     """The text :func:`write_via` writes (same project -> same text)."""
     if (version, fmt) not in _VARIANTS:
-        raise IvosError(f"cannot write VIA version {version!r} as {fmt!r} "
-                        "(versions 1, 2, 3; formats json, csv)")
+        raise IvosError(f"cannot write VIA version {version!r} as {fmt!r} (versions "
+                        f"{', '.join(map(str, VIA_VERSIONS))}; formats {', '.join(VIA_FORMATS)})")
     allowed = _VARIANTS[(version, fmt)]
     variant = allowed[0] if variant is None else variant
     if variant not in allowed:

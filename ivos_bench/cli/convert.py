@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import click
 
+from ivos_bench.vocab import CONVERT_TARGETS, VIA_FORMATS
+
 
 @click.command("convert")
 @click.argument("file", type=click.Path(dir_okay=False))
-@click.option("--to", "to", required=True, type=click.Choice(["via1", "via2", "via3", "coco"]),
+@click.option("--to", "to", required=True, type=click.Choice(CONVERT_TARGETS),
               help="Target format.")
 @click.option("-o", "--output", "output", required=True, type=click.Path(dir_okay=False),
               help="File to write (atomically; nothing is written on failure).")
-@click.option("--format", "fmt", type=click.Choice(["json", "csv"]), default="json",
+@click.option("--format", "fmt", type=click.Choice(VIA_FORMATS), default="json",
               show_default=True, help="VIA targets: project JSON or CSV export.")
 @click.option("--images", type=click.Path(file_okay=False), default=None,
               help="COCO: folder of the images, whose headers give their sizes.")

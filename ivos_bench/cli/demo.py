@@ -6,15 +6,15 @@ from pathlib import Path
 
 import click
 
-#: Segmenter specs the demo knows (kept here so --help needs no heavy import).
-_SPECS = ("all-foreground", "motion", "baseline", "motadapt-continuous", "motadapt-discrete")
+from ivos_bench.demo import DEMO_SEGMENTERS
+from ivos_bench.vocab import DEMO_PRESETS
 
 
 @click.command("demo")
 @click.option("-o", "--out", "out", type=click.Path(file_okay=False, path_type=Path),
               default=None, help="Demo folder [default: $IVOS_BENCH_CACHE or "
               "~/.cache/ivos-bench/demo, then <PRESET>-seed<SEED>].")
-@click.option("--preset", type=click.Choice(["tiny", "small", "medium"]), default="small",
+@click.option("--preset", type=click.Choice(DEMO_PRESETS), default="small",
               show_default=True, help="World size: tiny (under a minute), small (a few minutes), "
               "medium (twice small's taught instances, about twice the time).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the world and runs.")
@@ -22,7 +22,8 @@ _SPECS = ("all-foreground", "motion", "baseline", "motadapt-continuous", "motada
               help="Regenerate the synthetic world even if it is cached.")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Worker processes per run.")
-@click.option("--segmenter", "segmenters", multiple=True, type=click.Choice(_SPECS),
+@click.option("--segmenter", "segmenters", multiple=True,
+              type=click.Choice([spec for spec, _ in DEMO_SEGMENTERS]),
               help="Run only these segmenters (repeatable) [default: all].")
 def demo(out: Path | None, preset: str, seed: int, regenerate: bool, workers: int,
          segmenters: tuple[str, ...]) -> None:

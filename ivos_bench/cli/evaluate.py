@@ -10,8 +10,7 @@ from typing import Any
 import click
 
 from ivos_bench.cli.options import selection_from_kwargs, selection_options
-
-_PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
+from ivos_bench.vocab import PROTOCOLS
 
 
 @click.command("evaluate")
@@ -20,7 +19,7 @@ _PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
               default=None, help="Results folder: <sequence_id>/<name>.png label maps.")
 @click.option("--submission", "submission", type=click.Path(dir_okay=False, path_type=Path),
               default=None, help="A submission zip to extract safely and score instead.")
-@click.option("--protocol", type=click.Choice(_PROTOCOLS), required=True,
+@click.option("--protocol", type=click.Choice(PROTOCOLS), required=True,
               help="Which frames and objects are scored (docs/metrics.md).")
 @selection_options
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path),

@@ -7,11 +7,12 @@ from typing import Any
 import click
 
 from ivos_bench.cli.options import selection_from_kwargs, selection_options
+from ivos_bench.vocab import EXPORT_FORMATS
 
 
 @click.command("export")
 @click.argument("index_path", metavar="INDEX", type=click.Path(file_okay=False))
-@click.option("--to", "to", required=True, type=click.Choice(["davis", "coco"]),
+@click.option("--to", "to", required=True, type=click.Choice(EXPORT_FORMATS),
               help="Target layout.")
 @click.option("-o", "--output", "output", required=True, type=click.Path(),
               help="Folder to write (atomically).")

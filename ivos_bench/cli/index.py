@@ -6,12 +6,14 @@ import time
 
 import click
 
+from ivos_bench.vocab import LAYOUTS
+
 
 @click.command("index")
 @click.argument("root", type=click.Path(file_okay=False))
 @click.option("-o", "--output", "output", required=True, type=click.Path(),
               help="Index folder to write (atomically).")
-@click.option("--layout", type=click.Choice(["raw", "release", "davis"]), default=None,
+@click.option("--layout", type=click.Choice(LAYOUTS), default=None,
               help="Layout of ROOT (default: detected).")
 @click.option("--strict", is_flag=True, help="Turn warnings into errors.")
 @click.option("--force", is_flag=True, help="Replace an existing index folder.")

@@ -8,9 +8,9 @@ from typing import Any
 
 import click
 
+from ivos_bench.vocab import SCORE_KEYS
+
 _DIR_HELP = "The leaderboard folder (one JSON file per entry)."
-_SCORE_KEYS = ("mIoU", "J&F-Mean", "J-Mean", "J-Recall", "J-Decay", "F-Mean", "F-Recall",
-               "F-Decay", "P", "R", "F")
 
 
 def _dir_option(exists: bool) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -62,7 +62,7 @@ def add(run_dir: Path, name: str | None, description: str | None, link: str | No
 @click.option("--dataset", multiple=True, help="Dataset name(s) to show (repeatable).")
 @click.option("--protocol", multiple=True, help="Protocol(s) to show (repeatable).")
 @click.option("--split", multiple=True, help="Split(s) to show (repeatable).")
-@click.option("--metric", type=click.Choice(_SCORE_KEYS), default=None,
+@click.option("--metric", type=click.Choice(SCORE_KEYS), default=None,
               help="Rank by this score instead of the protocol's default.")
 def show(board: Path, dataset: tuple[str, ...], protocol: tuple[str, ...],
          split: tuple[str, ...], metric: str | None) -> None:

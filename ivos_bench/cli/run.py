@@ -7,6 +7,7 @@ from typing import Any
 import click
 
 from ivos_bench.cli.options import selection_from_kwargs, selection_options
+from ivos_bench.vocab import EXECUTORS, PROTOCOLS
 
 
 @click.command("run")
@@ -14,15 +15,14 @@ from ivos_bench.cli.options import selection_from_kwargs, selection_options
 @click.option("--segmenter", "spec", required=True, metavar="SPEC",
               help="Entry-point name (see `ivos-bench segmenters`), module:Class, or "
                    "path/to/file.py:Class.")
-@click.option("--protocol", required=True, type=click.Choice(["hri", "unsupervised",
-                                                             "semi-supervised"]),
+@click.option("--protocol", required=True, type=click.Choice(PROTOCOLS),
               help="Benchmark protocol (docs/protocols.md).")
 @selection_options
 @click.option("-o", "--out", "out_dir", required=True, type=click.Path(file_okay=False),
               help="RUN_DIR to write (docs/runs.md).")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Parallel units (local processes, or LocalCluster workers for dask).")
-@click.option("--executor", type=click.Choice(["local", "dask"]), default="local",
+@click.option("--executor", type=click.Choice(EXECUTORS), default="local",
               show_default=True, help="Where units run.")
 @click.option("--address", metavar="URL", help="Dask scheduler, e.g. tcp://host:8786 "
               "(without it, --executor dask starts a LocalCluster).")

@@ -4,21 +4,24 @@ from __future__ import annotations
 
 import click
 
+from ivos_bench.vocab import LAYOUTS, SYNTH_PRESETS, VIA_FORMATS, VIA_VERSIONS
+
 
 @click.command("synth")
 @click.argument("out", type=click.Path(file_okay=False, path_type=str))
-@click.option("--preset", type=click.Choice(["tiny", "small", "medium", "full"]), default="small",
+@click.option("--preset", type=click.Choice(SYNTH_PRESETS), default="small",
               show_default=True,
               help="World size: tiny (tests), small (demo), medium (twice small's taught "
                    "instances and tasks), full (paper counts).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Random seed; same seed -> same bytes.")
-@click.option("--layout", type=click.Choice(["raw", "release", "davis"]), default="raw",
+@click.option("--layout", type=click.Choice(LAYOUTS), default="raw",
               show_default=True,
               help="raw: IVOS curator layout; release: IVOS release; davis: DAVIS training videos.")
-@click.option("--via-version", type=click.Choice(["1", "2", "3"]), default="2", show_default=True,
+@click.option("--via-version", type=click.Choice([str(v) for v in VIA_VERSIONS]), default="2",
+              show_default=True,
               help="VIA version of the raw layout's annotation files.")
-@click.option("--via-format", type=click.Choice(["json", "csv"]), default="json",
+@click.option("--via-format", type=click.Choice(VIA_FORMATS), default="json",
               show_default=True, help="VIA file format of the raw layout's annotations.")
 @click.option("--force", is_flag=True, help="Replace OUT if it exists and is not empty.")
 def synth(out: str, preset: str, seed: int, layout: str, via_version: str, via_format: str,

@@ -19,15 +19,13 @@ from ivos_bench.evaluate.aggregate import (
 )
 from ivos_bench.evaluate.result import EvaluationResult
 from ivos_bench.evaluate.results import prediction_path, read_prediction
-from ivos_bench.evaluate.run import FRAME_RULES, PROTOCOLS, evaluate_results
+from ivos_bench.evaluate.run import evaluate_results
 from ivos_bench.evaluate.scoring import SCORE_COLUMNS, empty_scores, score_sequence, sort_scores
 
 __all__ = [
     "DAVIS_COLUMNS",
-    "FRAME_RULES",
     "GLOBAL_COLUMNS",
     "PER_OBJECT_COLUMNS",
-    "PROTOCOLS",
     "SCORE_COLUMNS",
     "EvaluationResult",
     "davis_summary",

@@ -2,22 +2,84 @@
 
 All take the scores table of :mod:`ivos_bench.evaluate.scoring` (one row per scored
 object-frame) and return fractions in [0, 1]; docs/metrics.md gives the definitions.
+
+Each metric family is a small :class:`SplitMetric` that declares its score keys
+(``ivos_bench.vocab.SCORES``) and how it combines a split's rows; :data:`METRICS` lists
+them in the global table's column order, and the tables, the CLI summary and the
+leaderboard's keys are derived from it. Adding a score: its :class:`~ivos_bench.vocab.ScoreKey`
+in ``vocab.SCORES`` plus its computation in the family's ``combine`` (or a new family).
 """
 
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import pandas as pd
 
 from ivos_bench.metrics import statistics
+from ivos_bench.vocab import DAVIS, FBMS, IVOS, ScoreKey, scores_of
 
+
+class SplitMetric:
+    """One metric family: its score keys and how a split's scores combine into them."""
+
+    family: ClassVar[str]
+
+    @property
+    def fields(self) -> tuple[ScoreKey, ...]:
+        """The family's score keys, in column order."""
+        return scores_of(self.family)
+
+    @property
+    def columns(self) -> list[str]:
+        """The family's columns of the global table."""
+        return [f.column for f in self.fields]
+
+    def combine(self, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, float]:
+        """Column -> value of one split: ``scores`` its object-frames, ``per_object`` its
+        rows of :func:`per_object_table`."""
+        raise NotImplementedError
+
+
+class DavisStatistics(SplitMetric):
+    """DAVIS: per-object J/F mean, recall and decay, averaged over objects; J&F."""
+
+    family = DAVIS
+
+    def combine(self, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, float]:
+        return davis_summary(per_object)
+
+
+class IvosMeanIoU(SplitMetric):
+    """The paper's IVOS mIoU (:func:`miou`)."""
+
+    family = IVOS
+
+    def combine(self, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, float]:
+        return dict(zip(self.columns, [miou(scores)], strict=True))
+
+
+class FbmsPRF(SplitMetric):
+    """FBMS-style pixel precision, recall and their F (:func:`fbms_prf`)."""
+
+    family = FBMS
+
+    def combine(self, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, float]:
+        return dict(zip(self.columns, fbms_prf(scores), strict=True))
+
+
+#: The metric families of the global table, in column order.
+METRICS: tuple[SplitMetric, ...] = (DavisStatistics(), IvosMeanIoU(), FbmsPRF())
 #: The DAVIS global columns, in the order davis2017-evaluation writes them.
-DAVIS_COLUMNS = ["J&F-Mean", "J-Mean", "J-Recall", "J-Decay", "F-Mean", "F-Recall", "F-Decay"]
+DAVIS_COLUMNS = DavisStatistics().columns
+#: Counting columns that start every global-table row.
+COUNT_COLUMNS = ["Split", "Sequences", "Objects", "Frames"]
 #: Columns of :func:`global_table`.
-GLOBAL_COLUMNS = ["Split", "Sequences", "Objects", "Frames", *DAVIS_COLUMNS, "mIoU",
-                  "FBMS-Precision", "FBMS-Recall", "FBMS-F"]
+GLOBAL_COLUMNS = [*COUNT_COLUMNS, *(c for m in METRICS for c in m.columns)]
+#: Columns of the summary the CLI prints (:attr:`ivos_bench.vocab.ScoreKey.shown`).
+SUMMARY_COLUMNS = [*COUNT_COLUMNS, *(f.column for m in METRICS for f in m.fields if f.shown)]
 #: Columns of :func:`per_object_table`.
 PER_OBJECT_COLUMNS = ["Sequence", "Object", "Instance", "Split", "Frames", *DAVIS_COLUMNS]
 ALL = "all"
@@ -70,11 +132,12 @@ def fbms_prf(scores: pd.DataFrame) -> tuple[float, float, float]:
 
 
 def _summary_row(name: str, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, object]:
-    p, r, f = fbms_prf(scores)
     frames = scores[["sequence_id", "frame_index"]].drop_duplicates()
-    return {"Split": name, "Sequences": int(scores["sequence_id"].nunique()),
-            "Objects": len(per_object), "Frames": len(frames), **davis_summary(per_object),
-            "mIoU": miou(scores), "FBMS-Precision": p, "FBMS-Recall": r, "FBMS-F": f}
+    row: dict[str, object] = {"Split": name, "Sequences": int(scores["sequence_id"].nunique()),
+                              "Objects": len(per_object), "Frames": len(frames)}
+    for metric in METRICS:
+        row.update(metric.combine(scores, per_object))
+    return row
 
 
 def global_table(scores: pd.DataFrame) -> pd.DataFrame:
@@ -86,6 +149,6 @@ def global_table(scores: pd.DataFrame) -> pd.DataFrame:
     for split in sorted(set(keys) - {""}):
         rows.append(_summary_row(split, scores[keys == split], per_object[obj_split == split]))
     table = pd.DataFrame(rows, columns=GLOBAL_COLUMNS)
-    for c in GLOBAL_COLUMNS[4:]:
+    for c in GLOBAL_COLUMNS[len(COUNT_COLUMNS):]:
         table[c] = table[c].astype(np.float64)
     return table

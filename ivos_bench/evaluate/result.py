@@ -14,6 +14,7 @@ import pandas as pd
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.evaluate.aggregate import (
     DAVIS_COLUMNS,
+    SUMMARY_COLUMNS,
     fbms_prf,
     global_table,
     miou,
@@ -104,8 +105,7 @@ class EvaluationResult:
     def format_table(self) -> str:
         """The global table as aligned text, 3 decimals (what the CLI prints)."""
         table = self.global_table()
-        cols = ["Split", "Sequences", "Objects", "Frames", *DAVIS_COLUMNS, "mIoU", "FBMS-F"]
-        return table[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}",
+        return table[SUMMARY_COLUMNS].to_string(index=False, float_format=lambda v: f"{v:.3f}",
                                      na_rep="-")
 
     def write(self, out: str | Path, *, force: bool = False) -> Path:

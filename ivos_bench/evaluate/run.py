@@ -18,21 +18,9 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.evaluate.result import EvaluationResult
 from ivos_bench.evaluate.results import prediction_path, read_prediction
 from ivos_bench.evaluate.scoring import empty_scores, frame_names, score_sequence, sort_scores
+from ivos_bench.index.protocols import FRAME_RULES
 from ivos_bench.index.selection import Selection
-
-PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
-
-#: Which frames each protocol scores, as printed by ``ivos-bench evaluate``. The frames
-#: themselves come from the protocol plan (``Evaluation.frame_indices``).
-FRAME_RULES = {
-    "hri": ("IVOS hri: annotated frames of the taught instance's other teaching sequences and "
-            "of the task sequences it is in, its object id(s) only; teaching frames excluded"),
-    "unsupervised": ("unsupervised: every annotated frame (teaching frames too: no label was "
-                     "used)"),
-    "semi-supervised": ("semi-supervised: annotated frames after the first (whose mask is "
-                        "given); DAVIS layouts also drop each sequence's last frame"),
-}
-
+from ivos_bench.vocab import PROTOCOLS
 
 #: Frames per unit of parallel work (a sequence is split into chunks of this many frames).
 CHUNK_FRAMES = 32

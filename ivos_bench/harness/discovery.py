@@ -18,7 +18,8 @@ from types import ModuleType
 from typing import Any
 
 from ivos_bench.errors import IvosError
-from ivos_bench.segmenter import PROTOCOLS, Segmenter
+from ivos_bench.segmenter import Segmenter
+from ivos_bench.vocab import PROTOCOLS
 
 #: The entry-point group segmenters register in (pyproject ``[project.entry-points]``).
 ENTRY_POINT_GROUP = "ivos_bench.segmenters"

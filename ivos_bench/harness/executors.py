@@ -20,8 +20,7 @@ from typing import Any
 
 from ivos_bench.errors import IvosError
 from ivos_bench.harness.units import UnitResult, UnitTask, execute_unit
-
-EXECUTORS = ("local", "dask")
+from ivos_bench.vocab import EXECUTORS
 
 #: Seconds to wait for a Dask scheduler at ``--address``.
 CONNECT_TIMEOUT_S = 20.0

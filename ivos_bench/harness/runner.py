@@ -37,7 +37,7 @@ from ivos_bench.harness.units import (
     unit_seed,
 )
 from ivos_bench.index.selection import Selection
-from ivos_bench.segmenter import PROTOCOLS
+from ivos_bench.vocab import EXECUTORS, PROTOCOLS
 
 RUN_SCHEMA = "ivos-bench-run"
 RUN_SCHEMA_VERSION = 1
@@ -486,8 +486,6 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
 
 
 def _check_executor_args(executor: str, workers: int, address: str | None) -> None:
-    from ivos_bench.harness.executors import EXECUTORS
-
     if executor not in EXECUTORS:
         raise IvosError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
     if workers < 1:

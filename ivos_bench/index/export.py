@@ -22,11 +22,11 @@ import numpy as np
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
+from ivos_bench.vocab import EXPORT_FORMATS
 
 if TYPE_CHECKING:
     from ivos_bench.index.api import Index
 
-FORMATS = ("davis", "coco")
 
 
 def davis_name(sequence_id: str) -> str:
@@ -150,7 +150,7 @@ def export_coco(idx: Index, out: str | Path, selection: Selection | None = None,
 def export(idx: Index, to: str, out: str | Path, selection: Selection | None = None, *,
            symlink: bool = False, force: bool = False) -> int:
     """``export_davis`` or ``export_coco`` by name."""
-    if to not in FORMATS:
-        raise IvosError(f"unknown export format {to!r}; known: {', '.join(FORMATS)}")
+    if to not in EXPORT_FORMATS:
+        raise IvosError(f"unknown export format {to!r}; known: {', '.join(EXPORT_FORMATS)}")
     fn = export_davis if to == "davis" else export_coco
     return fn(idx, out, selection, symlink=symlink, force=force)

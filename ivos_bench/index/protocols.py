@@ -30,6 +30,17 @@ if TYPE_CHECKING:
 
 PROTOCOLS_FILE = "protocols-v1.json"
 
+#: Which frames each protocol (``ivos_bench.vocab.PROTOCOLS``) scores, as printed by
+#: ``ivos-bench evaluate``; :func:`plan` implements them (``Evaluation.frame_indices``).
+FRAME_RULES = {
+    "hri": ("IVOS hri: annotated frames of the taught instance's other teaching sequences and "
+            "of the task sequences it is in, its object id(s) only; teaching frames excluded"),
+    "unsupervised": ("unsupervised: every annotated frame (teaching frames too: no label was "
+                     "used)"),
+    "semi-supervised": ("semi-supervised: annotated frames after the first (whose mask is "
+                        "given); DAVIS layouts also drop each sequence's last frame"),
+}
+
 
 @dataclass(frozen=True)
 class Evaluation:

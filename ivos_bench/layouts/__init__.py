@@ -6,11 +6,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.vocab import LAYOUTS
 
 if TYPE_CHECKING:
     from ivos_bench.layouts.base import LoadedDataset
-
-LAYOUTS = ("raw", "release", "davis")
 
 
 def detect_layout(root: str | Path) -> str:

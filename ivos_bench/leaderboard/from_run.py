@@ -26,24 +26,22 @@ from ivos_bench.leaderboard.run_record import (
 from ivos_bench.leaderboard.schema import DatasetRef, Entry, SegmenterRef, Source, entry_from_dict
 from ivos_bench.leaderboard.schema import entry_to_dict as _to_dict
 from ivos_bench.leaderboard.store import save_entry
+from ivos_bench.vocab import SCORES
 
-#: ivos_bench.evaluate global-table column -> entry score key.
-_DAVIS_KEYS = ("J&F-Mean", "J-Mean", "J-Recall", "J-Decay", "F-Mean", "F-Recall", "F-Decay")
-_FBMS_KEYS = {"FBMS-Precision": "P", "FBMS-Recall": "R", "FBMS-F": "F"}
 #: Decimals kept of a percentage (far below any difference that matters).
 DECIMALS = 4
 
 
 def split_scores(scores: Any, protocol: str) -> dict[str, dict[str, float]]:
-    """Per split: mIoU and the DAVIS statistics, plus FBMS P/R/F in the ``unsupervised``
-    protocol, in percent, from ``ivos_bench.evaluate``'s global table. NaN values (a
-    statistic that does not apply) are left out; a run without named splits gives ``all``."""
+    """Per split: the score keys ``protocol`` records (``ivos_bench.vocab.SCORES``: mIoU
+    and the DAVIS statistics, plus FBMS P/R/F in ``unsupervised``), in percent, from
+    ``ivos_bench.evaluate``'s global table. NaN values (a statistic that does not apply)
+    are left out; a run without named splits gives ``all``."""
     from ivos_bench.evaluate import EvaluationResult
 
     table = EvaluationResult.from_scores(scores).global_table()
-    keys = {"mIoU": "mIoU", **{k: k for k in _DAVIS_KEYS}}
-    if protocol == "unsupervised":
-        keys.update(_FBMS_KEYS)
+    # global-table column -> entry score key, for the keys this protocol records
+    keys = {s.column: s.key for s in SCORES if protocol in s.protocols}
     rows = {str(r["Split"]): r for r in table.to_dict(orient="records")}
     named = {k: v for k, v in rows.items() if k != "all"} or rows
     out: dict[str, dict[str, float]] = {}

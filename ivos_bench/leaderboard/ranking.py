@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from ivos_bench.leaderboard.schema import LOWER_IS_BETTER, SCORE_KEYS
 from ivos_bench.leaderboard.store import StoredEntry
+from ivos_bench.vocab import LOWER_IS_BETTER, SCORE_KEYS
 
 #: Ranking metric preference per protocol (first one present wins).
 PRIMARY: dict[str, tuple[str, ...]] = {

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from ivos_bench.atomic import write_text
 from ivos_bench.leaderboard.ranking import Row, Table, rank
-from ivos_bench.leaderboard.schema import LOWER_IS_BETTER
 from ivos_bench.leaderboard.store import load_entries
+from ivos_bench.vocab import LOWER_IS_BETTER
 
 DERIVED_MARK = "*"
 DERIVED_NOTE = "* J&F-Mean derived as (J-Mean + F-Mean) / 2; the source gives J and F only."

@@ -17,15 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.vocab import PROTOCOLS, SCORE_KEYS, score_key
 
 SCHEMA_VERSION = 1
 KINDS = ("measured", "reported")
-PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
-#: Score keys an entry may give per split: IVOS mIoU, DAVIS (J/F statistics and J&F), FBMS P/R/F.
-SCORE_KEYS = ("mIoU", "J&F-Mean", "J-Mean", "J-Recall", "J-Decay", "F-Mean", "F-Recall",
-              "F-Decay", "P", "R", "F")
-#: Keys where lower is better (all others: higher is better).
-LOWER_IS_BETTER = frozenset({"J-Decay", "F-Decay"})
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+-]*$")
 _HEX_RE = re.compile(r"^[0-9a-f]{8,128}$")
 _DATE_RE = re.compile(r"^\d{4}(-\d{2}(-\d{2})?)?$")
@@ -215,7 +210,7 @@ def _scores(c: _Checker, value: Any) -> dict[str, dict[str, float]]:
             if isinstance(number, bool) or not isinstance(number, int | float) \
                     or not math.isfinite(number):
                 raise c.fail(f"{where}.{key}", f"expected a finite number, got {number!r}")
-            low = -100.0 if key in LOWER_IS_BETTER else 0.0
+            low = -100.0 if score_key(key).signed else 0.0
             if not low <= number <= 100.0:
                 raise c.fail(f"{where}.{key}", f"{number} is outside [{low:g}, 100] "
                              "(scores are percentages)")

@@ -16,10 +16,9 @@ from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
 from ivos_bench.synth.presets import PRESETS, Preset, get_preset
 from ivos_bench.synth.writers import WORLD_VERSION
+from ivos_bench.vocab import LAYOUTS, VIA_FORMATS, VIA_VERSIONS
 
-__all__ = ["LAYOUTS", "PRESETS", "WORLD_VERSION", "Preset", "SynthResult", "generate"]
-
-LAYOUTS = ("raw", "release", "davis")
+__all__ = ["PRESETS", "WORLD_VERSION", "Preset", "SynthResult", "generate"]
 
 
 @dataclass(frozen=True)
@@ -53,9 +52,9 @@ def generate(out: str | Path, preset: str | Preset = "small", seed: int = 0, lay
         raise IvosError(str(exc.args[0])) from None
     if layout not in LAYOUTS:
         raise IvosError(f"unknown layout {layout!r} (use {', '.join(LAYOUTS)})")
-    if via_version not in (1, 2, 3) or via_format not in ("json", "csv"):
-        raise IvosError(f"cannot write VIA version {via_version} as {via_format!r} "
-                        "(versions 1, 2, 3; formats json, csv)")
+    if via_version not in VIA_VERSIONS or via_format not in VIA_FORMATS:
+        raise IvosError(f"cannot write VIA version {via_version} as {via_format!r} (versions "
+                        f"{', '.join(map(str, VIA_VERSIONS))}; formats {', '.join(VIA_FORMATS)})")
     t0 = time.perf_counter()
     with atomic_dir(out, force=force) as tmp:
         if layout == "raw":

@@ -14,13 +14,13 @@ from hypothesis import strategies as st
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.leaderboard.schema import (
-    SCORE_KEYS,
     entry_from_dict,
     entry_to_dict,
     entry_to_json,
     read_entry,
 )
 from ivos_bench.leaderboard.store import entry_id, load_entries, save_entry, slug
+from ivos_bench.vocab import SCORE_KEYS
 
 REPO = Path(__file__).resolve().parents[2]
 BOARD = REPO / "leaderboard"
