@@ -7,14 +7,12 @@ rebuilt on each call so what the demo prints always comes from this call's runs.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 #: Segmenters the demo runs under ``hri``, with the names their leaderboard rows get.
 DEMO_SEGMENTERS: tuple[tuple[str, str], ...] = (
@@ -99,10 +97,12 @@ def _world(base: Path, preset: str, seed: int, regenerate: bool,
 
 
 def _paper_miou(stem: str) -> dict[str, float]:
+    from ivos_bench.leaderboard.schema import read_entry
+
     path = shipped_leaderboard_dir() / f"{stem}.json"
     if not path.is_file():
         return {}
-    scores = json.loads(path.read_text())["scores"]
+    scores = read_entry(path).scores
     return {s: float(scores[s]["mIoU"]) for s in PAPER_SPLITS if "mIoU" in scores.get(s, {})}
 
 
@@ -139,6 +139,7 @@ def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int
     from ivos_bench.index.build import build_index
     from ivos_bench.index.summary import format_summary, summarize
     from ivos_bench.leaderboard import add_run, render
+    from ivos_bench.run_folder import RUN_JSON
 
     t0 = time.perf_counter()
     base = Path(base) if base is not None else default_demo_dir() / f"{preset}-seed{seed}"
@@ -159,7 +160,7 @@ def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int
         run = run_segmenter(index, spec, "hri", run_dir, workers=workers, force=True, seed=seed,
                             save_pseudo_labels=spec == RECORDED, progress=False)
         if not run.ok:
-            log(f"  {len(run.failures)} unit(s) failed: see {run_dir / 'run.json'}")
+            log(f"  {len(run.failures)} unit(s) failed: see {run_dir / RUN_JSON}")
             continue
         result.runs[spec] = run_dir
         table = run.per_split.set_index("Split")
@@ -199,10 +200,11 @@ def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int
 
 def _recorded_instance(run_dir: Path) -> str:
     """The first taught instance of an hri run (sorted), for the recording."""
-    run: dict[str, Any] = json.loads((run_dir / "run.json").read_text())
+    from ivos_bench.errors import IvosError
+    from ivos_bench.run_folder import RUN_JSON, read_run_json
+
+    run = read_run_json(run_dir)
     instances = sorted(u["instance"] for u in run.get("units", []) if u.get("instance"))
     if not instances:
-        from ivos_bench.errors import IvosError
-
-        raise IvosError("the run taught no instance", file=run_dir / "run.json")
+        raise IvosError("the run taught no instance", file=run_dir / RUN_JSON)
     return instances[0]

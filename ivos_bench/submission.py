@@ -33,10 +33,9 @@ from typing import IO, Any
 
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.run_folder import PREDICTIONS, RUN_JSON
 
 MANIFEST_NAME = "SHA256SUMS"
-RUN_JSON = "run.json"
-PREDICTIONS = "predictions"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Fixed timestamp of every zip member, so that the same inputs give the same bytes.
 ZIP_DATE_TIME = (1980, 1, 1, 0, 0, 0)

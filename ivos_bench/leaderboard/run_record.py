@@ -9,12 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ivos_bench.errors import InputUnreadable, IvosError
-from ivos_bench.jsonfile import read_json_object
+from ivos_bench import run_folder as rf
+from ivos_bench.errors import IvosError
 
-RUN_JSON = "run.json"
-SCORES = "scores.parquet"
-PREDICTIONS = "predictions"
 #: Selection keys a run may restrict and still stand for the benchmark: whole splits only.
 WHOLE_SPLIT_KEYS = frozenset({"split"})
 
@@ -56,18 +53,10 @@ def _field(data: Mapping[str, Any], dotted: str, kind: type | tuple[type, ...],
 
 
 def read_run(run_dir: str | Path) -> RunRecord:
-    """Read ``run_dir/run.json``; InputUnreadable when absent or not JSON, IvosError naming
-    the field when it is not the documented schema."""
-    path = Path(run_dir) / RUN_JSON
-    if not path.is_file():
-        raise InputUnreadable("no run.json here: not a RUN_DIR written by `ivos-bench run`",
-                              file=Path(run_dir))
-    data = read_json_object(path)
-    if data.get("schema") != "ivos-bench-run":
-        raise IvosError('not a run record ("schema": "ivos-bench-run" expected)', file=path)
-    if data.get("schema_version") != 1:
-        raise IvosError(f"run.json schema_version {data.get('schema_version')!r}; this "
-                        "ivos-bench reads version 1", file=path)
+    """Read ``run_dir/run.json`` (``ivos_bench.run_folder.read_run_json``); IvosError naming
+    the field when a field the leaderboard needs is missing or mistyped."""
+    path = Path(run_dir) / rf.RUN_JSON
+    data = rf.read_run_json(run_dir)
     units = _field(data, "units", list, path)
     if not all(isinstance(u, Mapping) for u in units):
         raise IvosError("field 'units' must be a list of objects", file=path)
@@ -176,32 +165,25 @@ def check_plan(run: RunRecord, units: list[Any]) -> None:
 
 def read_scores(run: RunRecord) -> Any:
     """The run's per-frame scores table (pandas DataFrame)."""
-    import pandas as pd
-
-    path = run.run_dir / SCORES
-    if not path.is_file():
-        raise InputUnreadable("no scores.parquet in the run", file=run.run_dir)
-    try:
-        return pd.read_parquet(path)
-    except Exception as exc:  # pyarrow raises several types for a damaged file
-        raise InputUnreadable(f"cannot read the scores table: {exc}", file=path) from exc
+    return rf.read_scores(run.run_dir)
 
 
 def check_scores_cover(run: RunRecord, scores: Any, units: list[Any] | None) -> None:
     """Refuse scores that miss (or add) a scored object-frame: of the plan when ``units``
     are given, else of the frame counts run.json records per evaluation."""
+    where = run.run_dir / rf.SCORES_PARQUET
     needed = {"sequence_id", "frame_index", "object_id", "J", "F", "split"}
     missing_cols = sorted(needed - set(scores.columns))
     if missing_cols:
         raise IvosError(f"scores.parquet lacks column(s) {', '.join(missing_cols)}",
-                        file=run.run_dir / SCORES)
+                        file=where)
     if scores[["J", "F"]].isna().any().any():
-        raise IvosError("scores.parquet has missing J or F values", file=run.run_dir / SCORES)
+        raise IvosError("scores.parquet has missing J or F values", file=where)
     have = list(zip(scores["sequence_id"].astype(str), scores["frame_index"].astype(int),
                     scores["object_id"].astype(int), strict=True))
     if len(set(have)) != len(have):
         raise IvosError("scores.parquet scores some object-frame twice",
-                        file=run.run_dir / SCORES)
+                        file=where)
     if units is not None:
         want = {(e.sequence_id, int(f), int(o)) for u in units for e in u.evaluations
                 for f in e.frame_indices for o in e.object_ids}
@@ -210,7 +192,7 @@ def check_scores_cover(run: RunRecord, scores: Any, units: list[Any] | None) -> 
             example = sorted(lost or extra)[0]
             raise IvosError(f"scores.parquet {'misses' if lost else 'has unplanned'} "
                             f"{len(lost or extra)} object-frame(s), e.g. sequence {example[0]} "
-                            f"frame {example[1]} object {example[2]}", file=run.run_dir / SCORES)
+                            f"frame {example[1]} object {example[2]}", file=where)
         return
     counts: dict[tuple[str, int], int] = {}
     for seq, _, obj in have:
@@ -221,4 +203,4 @@ def check_scores_cover(run: RunRecord, scores: Any, units: list[Any] | None) -> 
                 if counts.get((str(ev.get("sequence_id")), int(obj)), 0) != ev.get("frames"):
                     raise IvosError(f"scores.parquet does not hold {ev.get('frames')} scored "
                                     f"frames of object {obj} in {ev.get('sequence_id')}",
-                                    file=run.run_dir / SCORES)
+                                    file=where)

@@ -3,7 +3,6 @@ pseudo-labels and per-frame scores. Read-only; tolerant of the optional parts.""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,12 +10,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ivos_bench import run_folder as rf
 from ivos_bench.errors import InputUnreadable, IvosError
 
-#: Pseudo-label PNG values (docs/runs.md).
-PSEUDO_NEGATIVE_VALUE, PSEUDO_POSITIVE_VALUE, PSEUDO_IGNORED_VALUE = 0, 1, 255
-
-_SCORE_COLUMNS = ("sequence_id", "frame_index", "object_id", "J", "F")
+#: Score columns the viewer plots.
+SCORE_COLUMNS = ("sequence_id", "frame_index", "object_id", "J", "F")
 
 
 def read_png(path: Path) -> np.ndarray:
@@ -57,11 +55,11 @@ class Run:
 
     def prediction_files(self, sequence_id: str) -> dict[str, Path]:
         """``name -> PNG`` of the sequence's predicted frames (empty when none)."""
-        return _pngs(self.path / "predictions" / sequence_id)
+        return _pngs(self.path / rf.PREDICTIONS / sequence_id)
 
     def probability_files(self, sequence_id: str) -> dict[int, dict[str, Path]]:
         """``object_id -> name -> PNG`` of saved foreground probabilities (empty when none)."""
-        root = self.path / "probabilities" / sequence_id
+        root = self.path / rf.PROBABILITIES / sequence_id
         out: dict[int, dict[str, Path]] = {}
         if root.is_dir():
             for sub in sorted(root.iterdir()):
@@ -100,14 +98,12 @@ def _pngs(folder: Path) -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.png")) if p.is_file()}
 
 
-def _read_scores(path: Path) -> pd.DataFrame:
+def _read_scores(run_dir: Path) -> pd.DataFrame:
+    path = run_dir / rf.SCORES_PARQUET
     if not path.is_file():
-        return pd.DataFrame(columns=[*_SCORE_COLUMNS, "instance"])
-    try:
-        df = pd.read_parquet(path)
-    except Exception as exc:  # pyarrow raises several types for a broken file
-        raise InputUnreadable(f"cannot read scores: {exc}", file=path) from exc
-    missing = [c for c in _SCORE_COLUMNS if c not in df.columns]
+        return pd.DataFrame(columns=[*SCORE_COLUMNS, "instance"])
+    df = rf.read_scores(run_dir)
+    missing = [c for c in SCORE_COLUMNS if c not in df.columns]
     if missing:
         raise IvosError(f"scores table lacks column(s) {', '.join(missing)}", file=path)
     if "instance" not in df.columns:
@@ -116,7 +112,7 @@ def _read_scores(path: Path) -> pd.DataFrame:
 
 
 def _pseudo_sets(path: Path, info: dict[str, Any]) -> list[PseudoLabelSet]:
-    root = path / "pseudo_labels"
+    root = path / rf.PSEUDO_LABELS
     if not root.is_dir():
         return []
     teach_of = {str(u.get("id")): u.get("teach_sequence_id")
@@ -132,17 +128,10 @@ def _pseudo_sets(path: Path, info: dict[str, Any]) -> list[PseudoLabelSet]:
 
 
 def load_run(path: str | Path, name: str | None = None) -> Run:
-    """Open a ``RUN_DIR``. ``run.json`` is required; every other part is optional.
+    """Open a ``RUN_DIR``. ``run.json`` is required (``ivos_bench.run_folder.read_run_json``:
+    this schema and version); every other part is optional.
     ``name`` (default: the folder's name) labels the run's entities, views and series."""
     path = Path(path)
-    meta = path / "run.json"
-    if not meta.is_file():
-        raise InputUnreadable("not a run folder (no run.json)", file=path)
-    try:
-        info = json.loads(meta.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputUnreadable(f"cannot read run.json: {exc}", file=meta) from exc
-    if not isinstance(info, dict) or info.get("schema") not in (None, "ivos-bench-run"):
-        raise IvosError("not an ivos-bench run.json", file=meta)
+    info = rf.read_run_json(path)
     return Run(path=path, name=name or path.resolve().name or "run", info=info,
-               scores=_read_scores(path / "scores.parquet"), pseudo_labels=_pseudo_sets(path, info))
+               scores=_read_scores(path), pseudo_labels=_pseudo_sets(path, info))

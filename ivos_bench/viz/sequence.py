@@ -19,6 +19,11 @@ import rerun as rr
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.masks import read_label_png
+from ivos_bench.run_folder import (
+    PSEUDO_IGNORED_VALUE,
+    PSEUDO_NEGATIVE_VALUE,
+    PSEUDO_POSITIVE_VALUE,
+)
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
@@ -31,14 +36,7 @@ from ivos_bench.viz.log import (
 )
 from ivos_bench.viz.regions_table import log_region_table
 from ivos_bench.viz.robot_table import log_trajectory_table
-from ivos_bench.viz.runs import (
-    PSEUDO_IGNORED_VALUE,
-    PSEUDO_NEGATIVE_VALUE,
-    PSEUDO_POSITIVE_VALUE,
-    Run,
-    load_run,
-    read_png,
-)
+from ivos_bench.viz.runs import Run, load_run, read_png
 from ivos_bench.viz.series import log_scores, object_label
 
 _JPEG_MAGIC = b"\xff\xd8\xff"

@@ -1,0 +1,114 @@
+"""The run folder ``RUN_DIR`` (docs/runs.md): where each file lives, the ``run.json``
+schema and its version check, and the one reader and writer of ``run.json`` and
+``scores.parquet``.
+
+The harness writes a run through :func:`write_run_json` and the path helpers; the
+leaderboard, submissions, the viewer and the demo read it through :func:`read_run_json`
+and :func:`read_scores`. Paths are RUN_DIR-relative POSIX strings.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from ivos_bench.atomic import write_text
+from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.jsonfile import read_json_object
+
+#: The record of the run: what ran, on what, its status and units.
+RUN_JSON = "run.json"
+#: Per-frame, per-object scores (``ivos_bench.evaluate.SCORE_COLUMNS``).
+SCORES_PARQUET = "scores.parquet"
+#: The results folder: ``predictions/<sequence_id>/<name>.png`` label maps.
+PREDICTIONS = "predictions"
+#: ``--save-probabilities``: ``probabilities/<sequence_id>/<object_id>/<name>.png``.
+PROBABILITIES = "probabilities"
+#: ``--save-pseudo-labels``: ``pseudo_labels/<unit folder>/<name>.png``.
+PSEUDO_LABELS = "pseudo_labels"
+#: Harness bookkeeping for ``--resume`` (readers ignore it).
+UNITS = "units"
+
+#: ``run.json``'s ``schema`` and the ``schema_version`` this ivos-bench reads and writes.
+RUN_SCHEMA = "ivos-bench-run"
+RUN_SCHEMA_VERSION = 1
+
+#: Pseudo-label PNG values.
+PSEUDO_NEGATIVE_VALUE, PSEUDO_POSITIVE_VALUE, PSEUDO_IGNORED_VALUE = 0, 1, 255
+
+
+def prediction_file(sequence_id: str, name: str) -> str:
+    """The label map of frame ``name`` of ``sequence_id``."""
+    return f"{PREDICTIONS}/{sequence_id}/{name}.png"
+
+
+def probability_file(sequence_id: str, object_id: int, name: str) -> str:
+    """The saved foreground probability (``round(255 * p)``) of one object in one frame."""
+    return f"{PROBABILITIES}/{sequence_id}/{object_id}/{name}.png"
+
+
+def pseudo_label_file(unit_folder: str, name: str) -> str:
+    """The pseudo-label of teaching frame ``name`` of a unit (``<unit_id>`` or, taught per
+    object, ``<unit_id>/<object_id>``)."""
+    return f"{PSEUDO_LABELS}/{unit_folder}/{name}.png"
+
+
+def unit_scores_file(ordinal: int) -> str:
+    """The score rows of one finished unit (kept for ``--resume``)."""
+    return f"{UNITS}/{ordinal}/{SCORES_PARQUET}"
+
+
+def staging_folder(ordinal: int) -> str:
+    """Where a unit's probabilities wait for the merge of shared sequences."""
+    return f"{UNITS}/{ordinal}/staging"
+
+
+def staging_file(ordinal: int, object_id: int, sequence_id: str, name: str) -> str:
+    """One staged probability of unit ``ordinal`` for object ``object_id``."""
+    return f"{staging_folder(ordinal)}/{object_id}/{sequence_id}/{name}.png"
+
+
+def check_run_schema(data: Mapping[str, Any], path: str | Path) -> None:
+    """Refuse a ``run.json`` of another schema or schema version (IvosError naming ``path``)."""
+    if data.get("schema") != RUN_SCHEMA:
+        raise IvosError(f'not an ivos-bench run record ("schema": "{RUN_SCHEMA}" expected)',
+                        file=path)
+    if data.get("schema_version") != RUN_SCHEMA_VERSION:
+        raise IvosError(f"run.json schema_version {data.get('schema_version')!r}; this "
+                        f"ivos-bench reads version {RUN_SCHEMA_VERSION}", file=path)
+
+
+def read_run_json(run_dir: str | Path) -> dict[str, Any]:
+    """The checked ``run.json`` of ``run_dir``. InputUnreadable when it is absent or not a
+    JSON object; IvosError when it is not this schema and version (:func:`check_run_schema`)."""
+    path = Path(run_dir) / RUN_JSON
+    if not path.is_file():
+        raise InputUnreadable("no run.json here: not a RUN_DIR written by `ivos-bench run`",
+                              file=Path(run_dir))
+    try:
+        data = read_json_object(path)
+    except IvosError as exc:
+        raise type(exc)(f"cannot read run.json: {exc.message}", exc.location) from exc
+    check_run_schema(data, path)
+    return data
+
+
+def write_run_json(run_dir: str | Path, run: Mapping[str, Any]) -> None:
+    """Write ``run`` as ``run_dir/run.json`` atomically (sorted keys, 2-space indent)."""
+    write_text(Path(run_dir) / RUN_JSON, json.dumps(run, indent=2, sort_keys=True) + "\n")
+
+
+def read_scores(run_dir: str | Path) -> Any:
+    """The run's per-frame scores table (pandas DataFrame); InputUnreadable when absent or
+    damaged."""
+    import pandas as pd
+
+    path = Path(run_dir) / SCORES_PARQUET
+    if not path.is_file():
+        raise InputUnreadable("no scores.parquet in the run", file=Path(run_dir))
+    try:
+        return pd.read_parquet(path)
+    except Exception as exc:  # pyarrow raises several types for a damaged file
+        raise InputUnreadable(f"cannot read the scores table: {exc}", file=path) from exc
