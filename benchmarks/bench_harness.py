@@ -73,7 +73,9 @@ def components_ms(idx: object, seq: str, frames: int, repeat: int = 5) -> dict[s
     """Per-frame cost of each step of the harness for one frame, min over ``repeat``
     passes (the least disturbed estimate on a loaded machine), serial, one thread."""
     from ivos_bench.harness.encode import encode_label_png
-    from ivos_bench.harness.units import _EvalChunk, _score, validate
+    from ivos_bench.harness.outputs import validate
+    from ivos_bench.harness.post import score_chunk
+    from ivos_bench.index.protocols import Evaluation
 
     best: dict[str, float] = {}
 
@@ -94,7 +96,7 @@ def components_ms(idx: object, seq: str, frames: int, repeat: int = 5) -> dict[s
             note("encode prediction PNG", t)
             fgs[i] = out.fg
         t0 = time.perf_counter()
-        _score(idx, _EvalChunk(seq, tuple(fgs), (1,), "val"), fgs)
+        score_chunk(idx, Evaluation(seq, tuple(fgs), (1,), "val"), fgs)
         per = 1e3 * (time.perf_counter() - t0) / frames
         best["score (idx.mask + J/F, chunked)"] = min(best.get("score (idx.mask + J/F, chunked)",
                                                                1e9), per)

@@ -18,7 +18,7 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.evaluate.result import EvaluationResult
 from ivos_bench.evaluate.results import prediction_path, read_prediction
 from ivos_bench.evaluate.scoring import empty_scores, frame_names, score_sequence, sort_scores
-from ivos_bench.index.protocols import FRAME_RULES
+from ivos_bench.index.protocols import FRAME_RULES, Evaluation
 from ivos_bench.index.selection import Selection
 from ivos_bench.vocab import PROTOCOLS
 
@@ -27,19 +27,9 @@ CHUNK_FRAMES = 32
 
 
 @dataclass(frozen=True)
-class _Eval:
-    """A picklable ``Evaluation``."""
-
-    sequence_id: str
-    frame_indices: tuple[int, ...]
-    object_ids: tuple[int, ...]
-    split: str | None
-
-
-@dataclass(frozen=True)
 class _Job:
     sequence_id: str
-    evaluations: tuple[_Eval, ...]
+    evaluations: tuple[Evaluation, ...]
     names: tuple[tuple[int, str], ...]
 
 
@@ -70,9 +60,9 @@ def _run_job(job: _Job) -> pd.DataFrame:
 
 
 def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
-    by_seq: dict[str, list[_Eval]] = {}
+    by_seq: dict[str, list[Evaluation]] = {}
     for ev in evaluations:
-        e = _Eval(str(ev.sequence_id), tuple(int(i) for i in ev.frame_indices),
+        e = Evaluation(str(ev.sequence_id), tuple(int(i) for i in ev.frame_indices),
                   tuple(int(k) for k in ev.object_ids), None if ev.split is None else str(ev.split))
         by_seq.setdefault(e.sequence_id, []).append(e)
     jobs = []
@@ -86,7 +76,7 @@ def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
         # chunks of frames, so that one long video still spreads over the workers
         for start in range(0, len(wanted), CHUNK_FRAMES):
             part = set(wanted[start:start + CHUNK_FRAMES])
-            evs = tuple(_Eval(e.sequence_id, tuple(i for i in e.frame_indices if i in part),
+            evs = tuple(Evaluation(e.sequence_id, tuple(i for i in e.frame_indices if i in part),
                               e.object_ids, e.split) for e in by_seq[seq])
             jobs.append(_Job(seq, tuple(e for e in evs if e.frame_indices),
                              tuple((i, names[i]) for i in sorted(part))))

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from ivos_bench.errors import IvosError
-from ivos_bench.harness.units import UnitResult, UnitTask, execute_unit
+from ivos_bench.harness.worker import UnitResult, UnitTask, execute_unit
 from ivos_bench.vocab import EXECUTORS
 
 #: Seconds to wait for a Dask scheduler at ``--address``.
@@ -42,7 +42,7 @@ class InProcessExecutor:
 
 
 #: Modules a forkserver imports once, so that each worker starts without re-importing them.
-_PRELOAD = ["ivos_bench.harness.units", "ivos_bench.index.api", "ivos_bench.evaluate",
+_PRELOAD = ["ivos_bench.harness.worker", "ivos_bench.index.api", "ivos_bench.evaluate",
             "ivos_bench.masks", "cv2", "pandas", "pyarrow.parquet"]
 
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
-import types
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -66,9 +64,7 @@ def world(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[FakeIndex, P
                                                         "val"),)))
         return units
 
-    fake = types.ModuleType("ivos_bench.index.protocols")
-    fake.plan = plan  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "ivos_bench.index.protocols", fake)
+    monkeypatch.setattr("ivos_bench.index.protocols.plan", plan)
     return idx, results
 
 

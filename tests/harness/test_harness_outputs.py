@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from ivos_bench.harness import run_segmenter
-from ivos_bench.harness.units import FOREGROUND_Q, OutputError, quantize
+from ivos_bench.harness.outputs import FOREGROUND_Q, OutputError, quantize
 
 
 @given(arrays(np.float64, (3, 4), elements=st.floats(0, 1)))

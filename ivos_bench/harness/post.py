@@ -1,0 +1,111 @@
+"""Encoding and scoring a unit's outputs beside the segmenter.
+
+:class:`FramePost` takes each validated output of a scored frame and, on two helper
+threads (zlib and the metrics release the GIL), encodes its files (RUN_DIR-relative paths,
+docs/runs.md) and scores it in chunks of frames, so the segmenter never waits for either.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ivos_bench import run_folder as rf
+from ivos_bench.harness.encode import encode_grey_png, encode_label_png
+from ivos_bench.harness.outputs import Output
+from ivos_bench.index.protocols import Evaluation
+
+#: Frames scored per ``score_sequence`` call (bounds the label maps held in memory).
+SCORE_CHUNK = 64
+#: Scored frames waiting for encoding/scoring at most.
+IN_FLIGHT = 8
+
+
+def score_chunk(idx: Any, ev: Any, chunk: dict[int, NDArray[Any]]) -> Any:
+    """The scores table of the frames in ``chunk`` (frame_index -> prediction) of the
+    evaluation ``ev``."""
+    from ivos_bench.evaluate import score_sequence
+
+    part = Evaluation(ev.sequence_id, tuple(sorted(chunk)),
+                      tuple(sorted(int(o) for o in ev.object_ids)),
+                      None if ev.split is None else str(ev.split))
+    return score_sequence(idx, part, chunk)
+
+
+class FramePost:
+    """Encodes (one helper thread) and scores (another) the scored frames, each in
+    submission order; at most :data:`IN_FLIGHT` frames are pending. ``files`` and
+    ``scores`` (lists the caller owns) fill in frame order; ``on_frame(1)`` is called as
+    each frame is scored. ``merge``: the frame's sequence is predicted by several units,
+    so its probability is staged for the merge instead of written as a prediction."""
+
+    def __init__(self, idx: Any, ordinal: int, save_probabilities: bool,
+                 files: list[tuple[str, bytes]], scores: list[Any],
+                 on_frame: Callable[[int], None] | None) -> None:
+        self.idx, self.ordinal, self.save_probabilities = idx, ordinal, save_probabilities
+        self.files, self.scores, self.on_frame = files, scores, on_frame
+        self.frames = 0
+        self.encoder = ThreadPoolExecutor(1, thread_name_prefix="ivos-encode")
+        self.scorer = ThreadPoolExecutor(1, thread_name_prefix="ivos-score")
+        self.pending: deque[Future[None]] = deque()
+        self.chunk: dict[int, NDArray[Any]] = {}
+
+    def _submit(self, pool: ThreadPoolExecutor, fn: Callable[..., None], *args: Any) -> None:
+        while len(self.pending) >= 2 * IN_FLIGHT:
+            self.pending.popleft().result()
+        self.pending.append(pool.submit(fn, *args))
+
+    def frame(self, ev: Any, i: int, name: str, out: Output, label: int, merge: bool) -> None:
+        """Hand over scored frame ``i`` (called ``name``) of ``ev``, predicted as ``label``."""
+        # q now: out.arr may be the segmenter's buffer, reused for its next frame
+        q = out.q() if merge or self.save_probabilities else None
+        self._submit(self.encoder, self._encode, ev.sequence_id, name, out.fg, q, label, merge)
+        self._submit(self.scorer, self._score, ev, i, out.fg, label)
+
+    def end_evaluation(self, ev: Any) -> None:
+        """Score what is left of ``ev``'s frames."""
+        self._submit(self.scorer, self._flush, ev)
+
+    def _encode(self, seq: str, name: str, fg: NDArray[np.bool_], q: NDArray[np.uint8] | None,
+                label: int, merge: bool) -> None:
+        if merge:
+            assert q is not None
+            self.files.append((rf.staging_file(self.ordinal, label, seq, name),
+                               encode_grey_png(q)))
+        else:
+            labels = fg.view(np.uint8) if label == 1 else fg.view(np.uint8) * np.uint8(label)
+            self.files.append((rf.prediction_file(seq, name), encode_label_png(labels)))
+        if q is not None and self.save_probabilities:
+            self.files.append((rf.probability_file(seq, label, name), encode_grey_png(q)))
+
+    def _score(self, ev: Any, i: int, fg: NDArray[np.bool_], label: int) -> None:
+        # one scored object: the boolean map (no id check needed); else the label map
+        self.chunk[i] = fg if len(ev.object_ids) == 1 else fg.view(np.uint8) * np.uint8(label)
+        if len(self.chunk) >= SCORE_CHUNK:
+            self._flush(ev)
+        self.frames += 1
+        if self.on_frame is not None:
+            self.on_frame(1)
+
+    def _flush(self, ev: Any) -> None:
+        if self.chunk:
+            self.scores.append(score_chunk(self.idx, ev, self.chunk))
+            self.chunk = {}
+
+    def finish(self) -> None:
+        """Wait for everything; re-raises the first error of a helper thread."""
+        try:
+            while self.pending:
+                self.pending.popleft().result()
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop the helper threads (pending work is cancelled)."""
+        self.encoder.shutdown(wait=True, cancel_futures=True)
+        self.scorer.shutdown(wait=True, cancel_futures=True)

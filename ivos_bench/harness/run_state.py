@@ -1,0 +1,162 @@
+"""The client side of a run: the one writer of ``RUN_DIR`` (docs/runs.md).
+
+:class:`RunState` holds run.json as a dict, accepts each :class:`UnitResult` (its files
+written atomically, its score rows kept under ``units/`` for ``--resume``), merges a
+shared sequence once every unit of it has finished, and rewrites run.json after each.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import io
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ivos_bench import run_folder as rf
+from ivos_bench.atomic import write_bytes
+from ivos_bench.harness.merge import merge_sequence
+from ivos_bench.harness.worker import UnitResult
+
+
+def now_utc() -> str:
+    """The current UTC time as run.json writes it (``2026-01-31T12:00:00Z``)."""
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def scores_frame(parts: Sequence[Any]) -> Any:
+    """One sorted scores table of ``parts`` (empty parts skipped; none: an empty table)."""
+    import pandas as pd
+
+    from ivos_bench.evaluate import empty_scores, sort_scores
+
+    parts = [p for p in parts if len(p)]
+    return sort_scores(pd.concat(parts, ignore_index=True)) if parts else empty_scores()
+
+
+def parquet_bytes(df: Any) -> bytes:
+    """``df`` as Parquet (pyarrow, zstd, no index)."""
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False, engine="pyarrow", compression="zstd")
+    return buf.getvalue()
+
+
+class _Writer:
+    """Atomic file writes (temp sibling + ``os.replace``, like :mod:`ivos_bench.atomic`)
+    for the many small files of a run: folders are created once, the temp name is fixed
+    (only this process writes ``RUN_DIR``)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.made: set[Path] = set()
+        self.suffix = f".{os.getpid()}.tmp"
+
+    def write(self, rel: str, data: bytes) -> None:
+        path = self.root / rel
+        folder = path.parent
+        if folder not in self.made:
+            folder.mkdir(parents=True, exist_ok=True)
+            self.made.add(folder)
+        tmp = folder / f".{path.name}{self.suffix}"
+        try:
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+
+
+class RunState:
+    """``RUN_DIR`` and its run.json (``run``; keys starting with ``_`` stay private) for
+    the plan's ``units``; ``coverage``: ``ivos_bench.harness.plan.coverage(units)``."""
+
+    def __init__(self, run_dir: Path, run: dict[str, Any], units: Sequence[Any],
+                 coverage: dict[str, list[tuple[int, int]]]) -> None:
+        self.dir = run_dir
+        self.run = run
+        self.units = units
+        self.coverage = coverage
+        self.parts: dict[int, Any] = {}
+        self.writer = _Writer(run_dir)
+
+    def public(self) -> dict[str, Any]:
+        """run.json as written (the private ``_`` keys left out)."""
+        return {k: v for k, v in self.run.items() if not k.startswith("_")}
+
+    def save(self) -> None:
+        """Recompute the summary, failures and sequence states; rewrite run.json."""
+        entries = self.run["units"]
+        self.run["updated_utc"] = now_utc()
+        self.run["summary"] = {
+            "units": len(entries),
+            "done": sum(e["status"] == "done" for e in entries),
+            "failed": sum(e["status"] == "failed" for e in entries),
+            "pending": sum(e["status"] == "pending" for e in entries),
+            "frames_scored": int(sum(len(p) for p in self.parts.values())),
+            "wall_s": round(self.run.get("_wall", 0.0), 3)}
+        self.run["failures"] = [
+            {"unit": e["id"], "sequence_id": (e["error"] or {}).get("sequence_id"),
+             "frame_index": (e["error"] or {}).get("frame_index"),
+             "message": (e["error"] or {}).get("message")}
+            for e in entries if e["status"] == "failed"]
+        self.run["sequences"] = {seq: self._sequence_state(seq) for seq in sorted(self.coverage)}
+        rf.write_run_json(self.dir, self.public())
+
+    def _sequence_state(self, seq: str) -> dict[str, Any]:
+        ords = sorted({o for o, _ in self.coverage[seq]})
+        states = [self.run["units"][o]["status"] for o in ords]
+        status = "pending" if "pending" in states else "partial" if "failed" in states else "done"
+        frames = 0
+        folder = self.dir / rf.PREDICTIONS / seq
+        if folder.is_dir():
+            frames = sum(1 for p in folder.iterdir() if p.suffix == ".png")
+        return {"units": ords, "status": status, "frames": frames}
+
+    def load_parts(self) -> None:
+        """Read the score rows of the units done before a resume; a unit whose rows are
+        lost is pending again."""
+        import pandas as pd
+
+        for e in self.run["units"]:
+            if e["status"] == "done":
+                path = self.dir / rf.unit_scores_file(e["ordinal"])
+                if not path.is_file():
+                    e["status"] = "pending"  # bookkeeping lost: run it again
+                    continue
+                self.parts[e["ordinal"]] = pd.read_parquet(path)
+
+    def accept(self, result: UnitResult) -> None:
+        """Record one finished unit: its files and score rows (when done), the merges it
+        completes, run.json."""
+        entry = self.run["units"][result.ordinal]
+        entry.update(status=result.status, error=result.error, worker=result.worker,
+                     timings=result.timings, peak_rss_mib=result.peak_rss_mib)
+        if result.status == "done":
+            for rel, data in result.files:
+                self.writer.write(rel, data)
+            part = scores_frame(result.scores)
+            write_bytes(self.dir / rf.unit_scores_file(result.ordinal), parquet_bytes(part))
+            self.parts[result.ordinal] = part
+        else:
+            self.parts.pop(result.ordinal, None)
+        for ev in self.units[result.ordinal].evaluations:
+            self.maybe_merge(ev.sequence_id)
+        self.save()
+
+    def maybe_merge(self, seq: str) -> None:
+        """Merge ``seq`` when several units predict it and none of them is pending."""
+        cover = self.coverage.get(seq, [])
+        if len(cover) < 2:
+            return
+        if any(self.run["units"][o]["status"] == "pending" for o, _ in cover):
+            return
+        merge_sequence(self.dir, seq, [(o, lab) for o, lab in cover
+                                       if self.run["units"][o]["status"] == "done"])
+
+    def write_scores(self) -> Any:
+        """Write ``scores.parquet`` of every done unit; returns the table."""
+        df = scores_frame([self.parts[k] for k in sorted(self.parts)])
+        write_bytes(self.dir / rf.SCORES_PARQUET, parquet_bytes(df))
+        return df
