@@ -72,8 +72,8 @@ def reference_ms(idx: object, sequences: list[str], frames: int) -> float:
 def components_ms(idx: object, seq: str, frames: int, repeat: int = 5) -> dict[str, float]:
     """Per-frame cost of each step of the harness for one frame, min over ``repeat``
     passes (the least disturbed estimate on a loaded machine), serial, one thread."""
-    from ivos_bench.harness.encode import encode_label_png
     from ivos_bench.harness.units import _EvalChunk, _score, validate
+    from ivos_bench.png import encode_label_png
 
     best: dict[str, float] = {}
 

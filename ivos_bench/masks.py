@@ -2,12 +2,11 @@
 
 One module for every mask encoding the project reads or writes. Label maps are uint8
 (H, W): 0 background, 1..N object ids, 255 void. Written PNGs are deterministic (same
-array -> same bytes) and written atomically.
+array -> same bytes: the compact encoding of :mod:`ivos_bench.png`) and written atomically.
 """
 
 from __future__ import annotations
 
-import io
 import warnings
 from pathlib import Path
 from typing import Any
@@ -17,25 +16,8 @@ from PIL import Image
 
 from ivos_bench.atomic import write_bytes
 from ivos_bench.errors import InputUnreadable, IvosError
-
-
-def davis_palette() -> list[int]:
-    """The DAVIS/PASCAL VOC colour map as a flat 768-entry RGB list (index 0 black,
-    1 (128, 0, 0), 2 (0, 128, 0), ...; the bit-interleaving colour map of the VOC devkit)."""
-    pal: list[int] = []
-    for i in range(256):
-        r = g = b = 0
-        c = i
-        for j in range(8):
-            r |= ((c >> 0) & 1) << (7 - j)
-            g |= ((c >> 1) & 1) << (7 - j)
-            b |= ((c >> 2) & 1) << (7 - j)
-            c >>= 3
-        pal.extend((r, g, b))
-    return pal
-
-
-_PALETTE = davis_palette()
+from ivos_bench.png import davis_palette as davis_palette  # part of this module's API
+from ivos_bench.png import encode_grey_png, encode_label_png
 
 
 def read_label_png(path: str | Path) -> np.ndarray:
@@ -65,12 +47,6 @@ def read_label_png(path: str | Path) -> np.ndarray:
     return arr
 
 
-def _png_bytes(im: Image.Image) -> bytes:
-    buf = io.BytesIO()
-    im.save(buf, format="PNG", optimize=False, compress_level=6)
-    return buf.getvalue()
-
-
 def _as_2d(arr: np.ndarray, what: str) -> np.ndarray:
     a = np.asarray(arr)
     if a.ndim != 2:
@@ -85,9 +61,7 @@ def encode_palette_png(label_map: np.ndarray) -> bytes:
         if a.size and (a.min() < 0 or a.max() > 255):
             raise IvosError("label map values must lie in 0..255")
         a = a.astype(np.uint8)
-    im = Image.frombytes("P", (a.shape[1], a.shape[0]), np.ascontiguousarray(a).tobytes())
-    im.putpalette(_PALETTE)
-    return _png_bytes(im)
+    return encode_label_png(a, compact=True)
 
 
 def write_palette_png(path: str | Path, label_map: np.ndarray) -> None:
@@ -100,8 +74,7 @@ def write_binary_png(path: str | Path, mask: np.ndarray) -> None:
     """Write a boolean (or 0/non-zero) mask as a grayscale 0/255 PNG (atomic, deterministic)."""
     a = _as_2d(mask, "mask")
     data = np.where(a.astype(bool), np.uint8(255), np.uint8(0))
-    im = Image.frombytes("L", (a.shape[1], a.shape[0]), np.ascontiguousarray(data).tobytes())
-    write_bytes(path, _png_bytes(im))
+    write_bytes(path, encode_grey_png(data, compact=True))
 
 
 def rle_encode(mask: np.ndarray) -> dict[str, Any]:

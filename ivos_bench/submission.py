@@ -21,7 +21,6 @@ import contextlib
 import hashlib
 import os
 import stat
-import struct
 import tempfile
 import unicodedata
 import zipfile
@@ -33,11 +32,11 @@ from typing import IO, Any
 
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.png import read_header
 
 MANIFEST_NAME = "SHA256SUMS"
 RUN_JSON = "run.json"
 PREDICTIONS = "predictions"
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Fixed timestamp of every zip member, so that the same inputs give the same bytes.
 ZIP_DATE_TIME = (1980, 1, 1, 0, 0, 0)
 _CHUNK = 1 << 16
@@ -69,34 +68,6 @@ DEFAULT_LIMITS = ExtractLimits()
 
 
 # --------------------------------------------------------------------------- checks
-
-
-def png_header(data: bytes) -> tuple[int, int, int, int]:
-    """``(width, height, bit_depth, colour_type)`` from a PNG's signature and IHDR chunk.
-
-    Raises ValueError when ``data`` does not start like a PNG (signature, IHDR first,
-    IHDR length 13, its CRC, sizes > 0, a valid depth/colour-type pair).
-    """
-    if not data.startswith(PNG_SIGNATURE):
-        raise ValueError("not a PNG file (bad signature)")
-    if len(data) < 33:
-        raise ValueError("truncated PNG (no complete IHDR chunk)")
-    length, ctype = struct.unpack(">I4s", data[8:16])
-    if ctype != b"IHDR" or length != 13:
-        raise ValueError("PNG does not start with a valid IHDR chunk")
-    body = data[16:29]
-    (crc,) = struct.unpack(">I", data[29:33])
-    if zlib.crc32(ctype + body) != crc:
-        raise ValueError("PNG IHDR chunk has a bad CRC")
-    width, height, depth, colour, comp, filt, interlace = struct.unpack(">IIBBBBB", body)
-    if width == 0 or height == 0:
-        raise ValueError("PNG has zero width or height")
-    allowed = {0: (1, 2, 4, 8, 16), 2: (8, 16), 3: (1, 2, 4, 8), 4: (8, 16), 6: (8, 16)}
-    if colour not in allowed or depth not in allowed[colour]:
-        raise ValueError(f"PNG has an invalid bit depth {depth} for colour type {colour}")
-    if comp != 0 or filt != 0 or interlace not in (0, 1):
-        raise ValueError("PNG has an invalid compression, filter or interlace method")
-    return width, height, depth, colour
 
 
 def _member_path(info: zipfile.ZipInfo, zip_path: Path, limits: ExtractLimits) -> PurePosixPath:
@@ -344,7 +315,7 @@ def _extract_members(zf: zipfile.ZipFile, members: list[tuple[zipfile.ZipInfo, P
 def _check_png(head: bytes, info: zipfile.ZipInfo, zip_path: Path,
                limits: ExtractLimits) -> None:
     try:
-        width, height, _, _ = png_header(head)
+        width, height, _, _ = read_header(head)
     except ValueError as exc:
         raise IvosError(f"member {info.filename!r}: {exc}", file=zip_path) from exc
     if max(width, height) > limits.max_image_side:

@@ -7,7 +7,6 @@ folder only becomes visible once complete.
 
 from __future__ import annotations
 
-import io
 import json
 import sys
 from collections.abc import Callable, Iterable
@@ -16,10 +15,10 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-from PIL import Image
 
 from ivos_bench.annotations import Region, Shape, ShapeKind, ViaFile, ViaProject, render_via
 from ivos_bench.masks import encode_palette_png
+from ivos_bench.png import encode_grey_png
 from ivos_bench.synth import robot as rb
 from ivos_bench.synth.presets import Preset
 from ivos_bench.synth.raster import mask_polygon
@@ -71,13 +70,6 @@ def _progress(items: list[T], desc: str, show: bool | None) -> Iterable[T]:
 
 def _json(obj: Any) -> str:
     return json.dumps(obj, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
-
-
-def _gray_png(arr: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(arr, dtype=np.uint8), mode="L").save(
-        buf, format="PNG", optimize=False, compress_level=6)
-    return buf.getvalue()
 
 
 def _put(path: Path, data: bytes | str) -> None:
@@ -229,7 +221,8 @@ def write_release(root: Path, preset: Preset, seed: int,
                 for obj in frame.objects:
                     if obj.role == "object":
                         m[obj.mask] = 255
-                _put(base / "Masks" / spec.instance / f"{i:06d}.png", _gray_png(m))
+                _put(base / "Masks" / spec.instance / f"{i:06d}.png",
+                     encode_grey_png(m, compact=True))
         counts.add(len(frames), len(frames) if spec.annotated else 0, 0)
     annotated = task_annotated(preset)
     for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
@@ -244,7 +237,8 @@ def write_release(root: Path, preset: Preset, seed: int,
                 for obj in frame.objects:
                     if obj.role in ("object", "distractor"):
                         m[obj.mask] = semantic_id(obj.instance, obj.category)
-                _put(base / "Masks_Semantic" / name / f"{i:06d}.png", _gray_png(m))
+                _put(base / "Masks_Semantic" / name / f"{i:06d}.png",
+                     encode_grey_png(m, compact=True))
         counts.add(len(out.frames), sum(annotated), 0)
     return counts
 

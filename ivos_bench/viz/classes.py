@@ -127,7 +127,7 @@ def object_class_id(instance: str | None, category: str | None, role: str | None
 
 @functools.lru_cache(maxsize=1)
 def _palette() -> tuple[int, ...]:
-    from ivos_bench.masks import davis_palette
+    from ivos_bench.png import davis_palette
 
     return tuple(davis_palette())
 

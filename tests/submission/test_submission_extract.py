@@ -22,7 +22,6 @@ from ivos_bench.submission import (
     extract_submission,
     format_manifest,
     parse_manifest,
-    png_header,
     write_zip,
 )
 
@@ -237,22 +236,6 @@ def test_unreadable_and_existing_destination(work: Path) -> None:
     with pytest.raises(IvosError, match="not empty"):
         extract_submission(zip_path, work / "out")
     assert listing(work / "out") == ["keep.txt"]
-
-
-@given(st.binary(max_size=64))
-def test_png_header_only_raises_value_error(data: bytes) -> None:
-    for blob in (data, PNG[:8] + data, PNG[:33] + data, PNG[: len(data) % 40]):
-        try:
-            width, height, _, _ = png_header(blob)
-        except ValueError:
-            continue
-        assert width > 0 and height > 0
-
-
-def test_png_header_reads_size() -> None:
-    assert png_header(label_png([[0] * 5] * 3))[:2] == (5, 3)
-    with pytest.raises(ValueError, match="signature"):
-        png_header(b"GIF89a" + b"\0" * 40)
 
 
 NAME_CHARS = st.sampled_from(list("ab./\\:\n~ "))

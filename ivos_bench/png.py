@@ -1,0 +1,160 @@
+"""PNG codecs: palette label maps (DAVIS palette), 8-bit grey maps, the IHDR header.
+
+The one module that writes and parses PNG bytes. Arrays are uint8 (H, W): label maps
+(0 background, object ids, 255 void) or grey values (probabilities, pseudo-labels, 0/255
+masks). Both encodings are deterministic (same array -> same bytes):
+
+- fast (the default): the chunks are written here, every row unfiltered (filter type 0),
+  one IDAT chunk at zlib level 1. The bytes depend only on the array and zlib, and zlib
+  releases the GIL, so encoding on a helper thread runs beside other work. Run outputs.
+- ``compact=True``: Pillow's PNG writer at ``compress_level=6`` (grey rows adaptively
+  filtered, zlib level 6): smaller files, the bytes of the dataset files the project
+  writes (synthetic layouts, ``index export``, :mod:`ivos_bench.masks`).
+
+A leaf: stdlib and numpy; Pillow is imported only by the compact encoder and the decoder.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import struct
+import zlib
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+SIGNATURE = b"\x89PNG\r\n\x1a\n"
+#: PNG colour types (IHDR) of the two kinds written here.
+GREY, PALETTE = 0, 3
+
+
+def davis_palette() -> list[int]:
+    """The DAVIS/PASCAL VOC colour map as a flat 768-entry RGB list (index 0 black,
+    1 (128, 0, 0), 2 (0, 128, 0), ...; the bit-interleaving colour map of the VOC devkit)."""
+    pal: list[int] = []
+    for i in range(256):
+        r = g = b = 0
+        c = i
+        for j in range(8):
+            r |= ((c >> 0) & 1) << (7 - j)
+            g |= ((c >> 1) & 1) << (7 - j)
+            b |= ((c >> 2) & 1) << (7 - j)
+            c >>= 3
+        pal.extend((r, g, b))
+    return pal
+
+
+_PALETTE = davis_palette()
+_PLTE = bytes(_PALETTE)
+
+#: (colour type, bit depth) -> the mode Pillow opens such a PNG in.
+_MODES = {(0, 1): "1", (0, 2): "L", (0, 4): "L", (0, 8): "L", (0, 16): "I;16",
+          (2, 8): "RGB", (2, 16): "RGB", (3, 1): "P", (3, 2): "P", (3, 4): "P", (3, 8): "P",
+          (4, 8): "LA", (4, 16): "RGBA", (6, 8): "RGBA", (6, 16): "RGBA"}
+
+
+class PngHeader(NamedTuple):
+    """The IHDR fields of a PNG: size in pixels, bits per sample, PNG colour type."""
+
+    width: int
+    height: int
+    bit_depth: int
+    colour_type: int
+
+    @property
+    def mode(self) -> str:
+        """The mode Pillow opens the image in ("L", "P", "I;16", "RGB", "1", ...)."""
+        return _MODES[(self.colour_type, self.bit_depth)]
+
+
+def read_header(data: bytes) -> PngHeader:
+    """The header of the PNG whose first bytes (33 or more) are ``data``.
+
+    Raises ValueError when ``data`` does not start like a PNG: signature, IHDR first,
+    IHDR length 13, its CRC, sizes > 0, a valid depth/colour-type pair, compression and
+    filter method 0, interlace 0 or 1.
+    """
+    if not data.startswith(SIGNATURE):
+        raise ValueError("not a PNG file (bad signature)")
+    if len(data) < 33:
+        raise ValueError("truncated PNG (no complete IHDR chunk)")
+    length, ctype = struct.unpack(">I4s", data[8:16])
+    if ctype != b"IHDR" or length != 13:
+        raise ValueError("PNG does not start with a valid IHDR chunk")
+    body = data[16:29]
+    (crc,) = struct.unpack(">I", data[29:33])
+    if zlib.crc32(ctype + body) != crc:
+        raise ValueError("PNG IHDR chunk has a bad CRC")
+    width, height, depth, colour, comp, filt, interlace = struct.unpack(">IIBBBBB", body)
+    if width == 0 or height == 0:
+        raise ValueError("PNG has zero width or height")
+    if (colour, depth) not in _MODES:
+        raise ValueError(f"PNG has an invalid bit depth {depth} for colour type {colour}")
+    if comp != 0 or filt != 0 or interlace not in (0, 1):
+        raise ValueError("PNG has an invalid compression, filter or interlace method")
+    return PngHeader(width, height, depth, colour)
+
+
+def _chunk(kind: bytes, data: bytes) -> bytes:
+    return (struct.pack(">I", len(data)) + kind + data
+            + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+
+
+def _fast_png(arr: NDArray[np.uint8], colour_type: int) -> bytes:
+    h, w = arr.shape
+    rows = np.zeros((h, w + 1), np.uint8)  # a leading 0 per row: filter type "None"
+    rows[:, 1:] = arr
+    out = [SIGNATURE, _chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour_type, 0, 0, 0))]
+    if colour_type == PALETTE:
+        out.append(_chunk(b"PLTE", _PLTE))
+    out.append(_chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)))
+    out.append(_chunk(b"IEND", b""))
+    return b"".join(out)
+
+
+def _pillow_png(arr: NDArray[np.uint8], colour_type: int) -> bytes:
+    from PIL import Image
+
+    mode = "P" if colour_type == PALETTE else "L"
+    im = Image.frombytes(mode, (arr.shape[1], arr.shape[0]), arr.tobytes())
+    if colour_type == PALETTE:
+        im.putpalette(_PALETTE)
+    buf = io.BytesIO()
+    im.save(buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def _encode(values: ArrayLike, colour_type: int, compact: bool) -> bytes:
+    arr = np.ascontiguousarray(values, dtype=np.uint8)
+    if arr.ndim != 2:
+        raise ValueError(f"expected a 2-D array, got shape {arr.shape}")
+    return _pillow_png(arr, colour_type) if compact else _fast_png(arr, colour_type)
+
+
+def encode_label_png(labels: ArrayLike, *, compact: bool = False) -> bytes:
+    """An 8-bit indexed PNG with the DAVIS palette of a uint8 (H, W) label map (value =
+    palette index = object id). ``compact``: Pillow's smaller encoding (module docstring).
+    Other dtypes are cast to uint8 unchecked; ValueError unless 2-D."""
+    return _encode(labels, PALETTE, compact)
+
+
+def encode_grey_png(values: ArrayLike, *, compact: bool = False) -> bytes:
+    """An 8-bit greyscale PNG of a uint8 (H, W) array. ``compact``: Pillow's smaller
+    encoding (module docstring). Other dtypes are cast to uint8 unchecked; ValueError
+    unless 2-D."""
+    return _encode(values, GREY, compact)
+
+
+def decode_png(data: bytes | str | os.PathLike[str]) -> NDArray[np.uint8]:
+    """The raw values, uint8 (H, W), of a grey or palette PNG given as bytes or a path
+    (palette indices, not colours). ValueError for any other mode; Pillow's errors for
+    data that is not an image."""
+    from PIL import Image
+
+    source = io.BytesIO(data) if isinstance(data, bytes) else data
+    with Image.open(source) as image:
+        if image.mode not in ("L", "P"):
+            raise ValueError(f"expected a grey or palette PNG, got mode {image.mode}")
+        return np.asarray(image, dtype=np.uint8).copy()
