@@ -33,6 +33,7 @@ from typing import IO, Any
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.png import read_header
+from ivos_bench.progress import progress_bar
 
 MANIFEST_NAME = "SHA256SUMS"
 RUN_JSON = "run.json"
@@ -290,7 +291,8 @@ def _extract_members(zf: zipfile.ZipFile, members: list[tuple[zipfile.ZipInfo, P
     with atomic_dir(dest_dir) as tmp:
         root = tmp.resolve()
         budget = limits.max_total_bytes
-        for info, rel in _progress(members, "extracting submission", unit="file"):
+        for info, rel in progress_bar(members, desc="extracting submission", unit="file",
+                                      leave=False):
             target = root.joinpath(*rel.parts)
             target.parent.mkdir(parents=True, exist_ok=True)
             # defence in depth: the parent we write into must still lie inside root
@@ -411,16 +413,6 @@ class PackSummary:
     sha256: str
 
 
-def _progress(items: list[Any], desc: str, unit: str = "frame") -> Any:
-    """A tqdm bar on stderr over ``items``, shown only on a terminal."""
-    import sys
-
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, unit=unit, file=sys.stderr,
-                disable=not sys.stderr.isatty(), leave=False)
-
-
 def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str, Path]:
     """Check a results folder against the plan ``units`` on index ``idx`` and return
     {``<sequence_id>/<name>.png``: file} of every prediction in it.
@@ -456,7 +448,8 @@ def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str
         seq, f = missing[0]
         raise IvosError(f"{len(missing)} scored frame(s) have no prediction, e.g. "
                         f"{seq}/{frames[seq][f][0]}.png", file=results_dir, frame=f)
-    for seq, f in _progress(sorted(scored), "checking predictions"):
+    for seq, f in progress_bar(sorted(scored), desc="checking predictions", unit="frame",
+                               leave=False):
         name, height, width = frames[seq][f]
         path = prediction_path(results_dir, seq, name)
         arr = read_label_png(path)

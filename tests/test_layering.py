@@ -10,7 +10,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Top-level module or subpackage of ivos_bench -> layer (higher sits on top).
 LAYER = {
-    "errors": 0, "atomic": 0, "segmenter": 0, "resources": 0, "jsonfile": 0, "png": 0,
+    "errors": 0, "atomic": 0, "segmenter": 0, "resources": 0, "jsonfile": 0,
+    "png": 0, "progress": 0,
     "annotations": 1, "masks": 1, "trajectory": 1, "metrics": 1,
     "layouts": 2, "index": 2,
     "evaluate": 3,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import multiprocessing as mp
-import sys
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from ivos_bench.evaluate.result import EvaluationResult
 from ivos_bench.evaluate.results import prediction_path, read_prediction
 from ivos_bench.evaluate.scoring import empty_scores, frame_names, score_sequence, sort_scores
 from ivos_bench.index.selection import Selection
+from ivos_bench.progress import progress_bar
 
 PROTOCOLS = ("hri", "unsupervised", "semi-supervised")
 
@@ -111,13 +111,6 @@ def _missing(results_dir: Path, jobs: Sequence[_Job]) -> list[str]:
             if not prediction_path(results_dir, j.sequence_id, name).is_file()]
 
 
-def _progress(total: int, enabled: bool | None) -> Any:
-    from tqdm import tqdm
-
-    disable = not sys.stderr.isatty() if enabled is None else not enabled
-    return tqdm(total=total, desc="evaluate", unit="chunk", file=sys.stderr, disable=disable)
-
-
 def _pool_context() -> Any:
     # fork shares the opened index with the workers; elsewhere they reopen it by path
     return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
@@ -162,7 +155,7 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                         "--allow-missing to score them as empty)", file=results)
     init = (idx, str(results), allow_missing, bound_th)
     parts: list[pd.DataFrame] = []
-    with _progress(len(jobs), progress) as bar:
+    with progress_bar(total=len(jobs), desc="evaluate", unit="chunk", show=progress) as bar:
         if workers == 1 or len(jobs) == 1:
             _init_worker(*init)
             for job in jobs:

@@ -10,7 +10,6 @@ previous index as it was).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from ivos_bench.index.schema import INFO_PATH, SCHEMA_VERSION, SORT_KEYS, TABLES
 from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
 from ivos_bench.layouts import load_layout
 from ivos_bench.layouts.base import LoadedDataset, SequenceSource
+from ivos_bench.progress import progress_bar
 
 
 class Reporter:
@@ -287,13 +287,6 @@ class _Builder:
             self.t.add("splits", split_set=set_name, split=split, sequence_id=sid)
 
 
-def _progress(items: list[SequenceSource], enabled: bool | None) -> Any:
-    from tqdm import tqdm
-
-    disable = not sys.stderr.isatty() if enabled is None else not enabled
-    return tqdm(items, desc="index", unit="seq", disable=disable, file=sys.stderr)
-
-
 PARALLEL_BYTES = 32 << 20
 
 
@@ -338,7 +331,7 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
         rep.warn(w)
     b = _Builder(data, rep)
     parsed = _parse_all(data.sequences, workers)
-    for s in _progress(data.sequences, progress):
+    for s in progress_bar(data.sequences, desc="index", unit="seq", show=progress):
         b.sequence(s, parsed.get(s.sequence_id))
     sets = default_split_sets(data.layout) if split_sets is None else split_sets
     b.splits(sets)

@@ -22,6 +22,7 @@ import numpy as np
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
+from ivos_bench.progress import progress_bar
 
 if TYPE_CHECKING:
     from ivos_bench.index.api import Index
@@ -42,14 +43,6 @@ def _place(src: Path, dst: Path, symlink: bool) -> None:
         shutil.copyfile(src, dst)
 
 
-def _progress(items: list[Any], desc: str) -> Any:
-    import sys
-
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, unit="seq", disable=not sys.stderr.isatty(), file=sys.stderr)
-
-
 def export_davis(idx: Index, out: str | Path, selection: Selection | None = None, *,
                  symlink: bool = False, force: bool = False) -> int:
     """Write the selected sequences as a DAVIS folder; returns the number of sequences."""
@@ -64,8 +57,8 @@ def export_davis(idx: Index, out: str | Path, selection: Selection | None = None
     sets: dict[str, list[str]] = {}
     names: dict[str, str] = {}
     with atomic_dir(out, force=force) as tmp:
-        for sid, split in _progress(list(zip(seqs["sequence_id"], seqs["split"],
-                                             strict=True)), "export"):
+        for sid, split in progress_bar(list(zip(seqs["sequence_id"], seqs["split"],
+                                                strict=True)), desc="export", unit="seq"):
             name = davis_name(str(sid))
             names[name] = str(sid)
             sets.setdefault(str(split or "all"), []).append(name)
@@ -115,7 +108,7 @@ def export_coco(idx: Index, out: str | Path, selection: Selection | None = None,
     images: list[dict[str, Any]] = []
     anns: list[dict[str, Any]] = []
     with atomic_dir(out, force=force) as tmp:
-        for row in _progress(frames.to_dict("records"), "export"):
+        for row in progress_bar(frames.to_dict("records"), desc="export", unit="seq"):
             sid, fi = str(row["sequence_id"]), int(row["frame_index"])
             src = idx.root / str(row["file"])
             file_name = f"{sid}/{src.name}"

@@ -8,17 +8,17 @@ folder only becomes visible once complete.
 from __future__ import annotations
 
 import json
-import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 
 from ivos_bench.annotations import Region, Shape, ShapeKind, ViaFile, ViaProject, render_via
 from ivos_bench.masks import encode_palette_png
 from ivos_bench.png import encode_grey_png
+from ivos_bench.progress import progress_bar
 from ivos_bench.synth import robot as rb
 from ivos_bench.synth.presets import Preset
 from ivos_bench.synth.raster import mask_polygon
@@ -40,7 +40,6 @@ from ivos_bench.synth.world import (
     plan_teaching,
 )
 
-T = TypeVar("T")
 #: Robot clock time of frame 0 in robot task sessions, seconds.
 ROBOT_START_TIME_S = 10.0
 
@@ -59,13 +58,6 @@ class Counts:
         self.frames += frames
         self.annotated_frames += annotated
         self.regions += regions
-
-
-def _progress(items: list[T], desc: str, show: bool | None) -> Iterable[T]:
-    from tqdm import tqdm
-
-    enabled = sys.stderr.isatty() if show is None else show
-    return tqdm(items, desc=desc, unit="seq", file=sys.stderr, disable=not enabled)
 
 
 def _json(obj: Any) -> str:
@@ -162,14 +154,15 @@ def write_raw(root: Path, preset: Preset, seed: int, via_version: int = 2,
     counts = Counts()
     h, w = preset.size
     _put(root / "dataset.json", _dataset_json(preset, seed, "raw"))
-    for spec in _progress(plan_teaching(preset, seed), "teaching", progress):
+    for spec in progress_bar(plan_teaching(preset, seed), desc="teaching", unit="seq",
+                             show=progress):
         frames = render_teaching_spec(spec, preset, seed)
         meta = {"kind": "teaching", "category": spec.category, "instance": spec.instance,
                 "transformation": spec.transformation, "illumination": spec.illumination,
                 "fps": preset.fps, "width": w, "height": h, "num_frames": len(frames)}
         _write_session(root, spec.path, meta, frames, [spec.annotated] * len(frames),
                        via_version, via_format, counts)
-    for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
+    for tspec in progress_bar(plan_tasks(preset, seed), desc="tasks", unit="seq", show=progress):
         out = render_task_spec(tspec, preset, seed)
         meta = {"kind": "task", "task": tspec.task, "actor": tspec.actor,
                 "session": tspec.session, "objects": [i for _, i in tspec.objects],
@@ -211,7 +204,7 @@ def write_release(root: Path, preset: Preset, seed: int,
     ill = preset.illuminations[0]
     specs = [s for s in plan_teaching(preset, seed)
              if s.illumination == ill and s.transformation in RELEASE_FOLDERS]
-    for spec in _progress(specs, "teaching", progress):
+    for spec in progress_bar(specs, desc="teaching", unit="seq", show=progress):
         frames = render_teaching_spec(spec, preset, seed)
         base = root / RELEASE_FOLDERS[spec.transformation]
         for i, frame in enumerate(frames):
@@ -225,7 +218,7 @@ def write_release(root: Path, preset: Preset, seed: int,
                      encode_grey_png(m, compact=True))
         counts.add(len(frames), len(frames) if spec.annotated else 0, 0)
     annotated = task_annotated(preset)
-    for tspec in _progress(plan_tasks(preset, seed), "tasks", progress):
+    for tspec in progress_bar(plan_tasks(preset, seed), desc="tasks", unit="seq", show=progress):
         out = render_task_spec(tspec, preset, seed)
         group = tspec.actor.capitalize()
         name = f"{tspec.task}_{tspec.session}"
@@ -249,7 +242,7 @@ def write_davis(root: Path, preset: Preset, seed: int, progress: bool | None = N
     counts = Counts()
     h, w = preset.davis_size
     specs = plan_davis(preset, seed)
-    for spec in _progress(specs, "davis", progress):
+    for spec in progress_bar(specs, desc="davis", unit="seq", show=progress):
         frames = render_davis(seed, spec.name, preset.davis_frames, h, w, spec.num_objects,
                               preset.jpeg_quality)
         for i, frame in enumerate(frames):

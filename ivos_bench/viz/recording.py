@@ -18,6 +18,7 @@ import rerun as rr
 
 from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
+from ivos_bench.progress import progress_bar
 from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
 from ivos_bench.viz.log import DEFAULT_BATCH
 from ivos_bench.viz.runs import Run
@@ -72,12 +73,9 @@ def log_recording(rec: rr.RecordingStream, idx: Any, sequence_ids: Iterable[str]
                   runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
                   batch: int = DEFAULT_BATCH, blueprint: bool = True) -> list[SequenceLayout]:
     """Log several sequences (and runs) to ``rec``, then send the blueprint."""
-    from tqdm import tqdm
-
     run_list = as_runs(runs)
     ids = list(sequence_ids)
-    bar = tqdm(ids, desc="view", unit="seq", file=sys.stderr, disable=not sys.stderr.isatty()
-               or len(ids) < 2)
+    bar = progress_bar(ids, desc="view", unit="seq", show=None if len(ids) >= 2 else False)
     layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch) for s in bar]
     if blueprint:
         rec.send_blueprint(make_blueprint(layouts))

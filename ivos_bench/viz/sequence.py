@@ -8,7 +8,6 @@ so any object with those methods works (tests use a small in-memory one).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ import rerun as rr
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.masks import read_label_png
+from ivos_bench.progress import progress_bar
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
@@ -44,13 +44,6 @@ from ivos_bench.viz.series import log_scores, object_label
 _JPEG_MAGIC = b"\xff\xd8\xff"
 #: JPEG quality used when a frame file is not a JPEG and has to be encoded.
 JPEG_QUALITY = 90
-
-
-def _progress(total: int, desc: str) -> Any:
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="frame", file=sys.stderr, leave=False,
-                disable=not sys.stderr.isatty())
 
 
 def frame_jpeg(path: Path, rgb: np.ndarray | None = None) -> bytes:
@@ -262,7 +255,7 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     layout = SequenceLayout(sequence_id)
     log_annotation_context(rec, p.root, C.class_table(objects.instances, objects.categories))
     root = Path(idx.root)
-    bar = _progress(len(frames), sequence_id)
+    bar = progress_bar(total=len(frames), desc=sequence_id, unit="frame", leave=False)
 
     def jpegs() -> Iterator[bytes]:
         for rel in frames["file"]:
