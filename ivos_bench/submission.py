@@ -19,9 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import os
 import stat
-import tempfile
 import unicodedata
 import zipfile
 import zlib
@@ -30,7 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import IO, Any
 
-from ivos_bench.atomic import atomic_dir
+from ivos_bench.atomic import atomic_dir, atomic_open
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.png import read_header
 from ivos_bench.progress import progress_bar
@@ -356,23 +354,15 @@ def write_zip(out: Path, files: dict[str, Path | bytes]) -> dict[str, str]:
     the same inputs give the same bytes. Files are streamed (not held in memory); the
     zip is written atomically. Returns {member: sha256 hex}.
     """
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     sums: dict[str, str] = {}
-    try:
-        with os.fdopen(fd, "wb") as fh, zipfile.ZipFile(fh, "w") as zf:
-            for name in sorted(files):
-                src = files[name]
-                with zf.open(_zip_info(name), "w") as dst:
-                    sums[name] = _copy_hashing(src, dst)
-            with zf.open(_zip_info(MANIFEST_NAME), "w") as dst:
-                dst.write(format_manifest(sums).encode("utf-8"))
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    # mode=None: the zip keeps mkstemp's 0o600, as it always had
+    with atomic_open(out, mode=None) as fh, zipfile.ZipFile(fh, "w") as zf:
+        for name in sorted(files):
+            src = files[name]
+            with zf.open(_zip_info(name), "w") as dst:
+                sums[name] = _copy_hashing(src, dst)
+        with zf.open(_zip_info(MANIFEST_NAME), "w") as dst:
+            dst.write(format_manifest(sums).encode("utf-8"))
     return sums
 
 
