@@ -1,7 +1,9 @@
 """Per-frame access speed of the index API: ``Index.mask``, ``instance_mask``, ``image``
 and the frame look-ups, against the straightforward path that filters the whole tables on
-every call (``ivos_bench.index.lookup.reference_*``, what the API did before its
-per-sequence lookups), measured in the same process, interleaved.
+every call (``reference_*`` of tests/index/index_reference.py, what the API did before its
+per-sequence lookups), measured in the same process, interleaved. The frame look-up rows
+time ``Index._frame_position`` (the row position that ``image``/``mask`` read) against the
+reference's row.
 
 Runnable script (``.venv/bin/python benchmarks/bench_index_api.py``): generates (outside
 the timing, cached in ``--cache``) the synthetic world of ``--preset`` (default ``small``)
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -25,14 +28,16 @@ import cv2
 import numpy as np
 from PIL import Image
 
-from ivos_bench import open_index
-from ivos_bench.index.build import build_index
-from ivos_bench.index.lookup import (
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "index"))
+from index_reference import (
     reference_frame,
     reference_image,
     reference_instance_mask,
     reference_mask,
 )
+
+from ivos_bench import open_index
+from ivos_bench.index.build import build_index
 
 
 def world(cache: Path, preset: str, layout: str) -> Path:
@@ -139,10 +144,10 @@ def bench(index_path: Path, frames: int, repeat: int) -> list[tuple[str, float, 
         return np.ascontiguousarray(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
 
     rows: list[tuple[str, float, float]] = []
-    r = interleaved({"fast": lambda it: idx._frame(*it),
+    r = interleaved({"fast": lambda it: idx._frame_position(*it),
                      "ref": lambda it: reference_frame(idx, *it)}, items, repeat)
     rows.append(("frame look-up by index", r["fast"], r["ref"]))
-    r = interleaved({"fast": lambda it: idx._frame(*it),
+    r = interleaved({"fast": lambda it: idx._frame_position(*it),
                      "ref": lambda it: reference_frame(idx, *it)}, named, repeat)
     rows.append(("frame look-up by name", r["fast"], r["ref"]))
     r = interleaved({"fast": lambda it: idx.frames(sequence=it[0]),

@@ -207,12 +207,6 @@ class Index:
                             file=self.path)
         return pos
 
-    def _frame(self, seq: str, frame: int | str) -> dict[str, Any]:
-        """The frames-table row of a frame (index or name) as a dict of its columns."""
-        pos = self._frame_position(seq, frame)
-        cols = self._columns("frames", _FRAME_COLUMNS)
-        return {c: v[pos] for c, v in cols.items()}
-
     def image(self, seq: str, frame: int | str) -> np.ndarray:
         """The frame as uint8 (H, W, 3) RGB. ``frame`` is an index or a frame name."""
         import cv2

@@ -1,8 +1,8 @@
 """The per-sequence lookups of ``Index`` (ivos_bench.index.lookup) give exactly what the
-straightforward path (boolean filters over whole tables per call) gives: on every frame of
-the layout builders' indexes and of a tiny synthetic raw world, for ``mask``,
-``instance_mask``, ``image``, frame look-ups by index and by name, the per-sequence table
-getters and the errors; and after pickling the index."""
+straightforward path (boolean filters over whole tables per call: index_reference.py)
+gives: on every frame of the layout builders' indexes and of a tiny synthetic raw world,
+for ``mask``, ``instance_mask``, ``image``, frame look-ups by index and by name, the
+per-sequence table getters and the errors; and after pickling the index."""
 
 from __future__ import annotations
 
@@ -13,17 +13,17 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pytest
-
-from ivos_bench.errors import IvosError
-from ivos_bench.index.api import Index, open_index
-from ivos_bench.index.build import build_index
-from ivos_bench.index.lookup import (
+from index_reference import (
     reference_frame,
     reference_image,
     reference_instance_mask,
     reference_mask,
     reference_rows,
 )
+
+from ivos_bench.errors import IvosError
+from ivos_bench.index.api import Index, open_index
+from ivos_bench.index.build import build_index
 
 
 @pytest.fixture(scope="module")
@@ -63,11 +63,9 @@ def _check_every_frame(idx: Index, images: int = 3) -> int:
         sub = frames[frames["sequence_id"] == seq]
         for n, (fi, name) in enumerate(zip(sub["frame_index"], sub["name"], strict=True)):
             keys: list[Any] = [int(fi), str(name), np.int64(fi)]
-            for key in keys:
-                fast = idx._frame(seq, key)
-                ref = reference_frame(idx, seq, key)
-                assert fast.keys() == ref.keys() and all(
-                    fast[k] == ref[k] for k in ref), (seq, key)
+            for key in keys:  # the row the fast look-up finds (what image/mask read)
+                fast = frames.iloc[idx._frame_position(seq, key)].to_dict()
+                assert fast == reference_frame(idx, seq, key), (seq, key)
             _same(_outcome(idx.mask, seq, int(fi)), _outcome(reference_mask, idx, seq, int(fi)))
             _same(_outcome(idx.mask, seq, str(name)), _outcome(reference_mask, idx, seq, str(name)))
             for inst in instances:
