@@ -14,7 +14,6 @@ The harness quantises it to ``round(255 * p)`` and counts ``p >= 0.5`` as foregr
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -116,8 +115,3 @@ class Segmenter:
     def uses_video_context(self) -> bool:
         """True when the class overrides ``segment_video``."""
         return type(self).segment_video is not Segmenter.segment_video
-
-    @classmethod
-    def config_fields(cls) -> list[dataclasses.Field[Any]]:
-        """The fields of ``Config`` (for ``--param`` parsing and ``segmenters --verbose``)."""
-        return list(dataclasses.fields(cls.Config))
