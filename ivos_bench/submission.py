@@ -19,10 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import os
 import stat
-import struct
-import tempfile
 import unicodedata
 import zipfile
 import zlib
@@ -31,12 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import IO, Any
 
-from ivos_bench.atomic import atomic_dir
+from ivos_bench.atomic import atomic_dir, atomic_open
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.png import read_header
+from ivos_bench.progress import progress_bar
 from ivos_bench.run_folder import PREDICTIONS, RUN_JSON
 
 MANIFEST_NAME = "SHA256SUMS"
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Fixed timestamp of every zip member, so that the same inputs give the same bytes.
 ZIP_DATE_TIME = (1980, 1, 1, 0, 0, 0)
 _CHUNK = 1 << 16
@@ -68,34 +66,6 @@ DEFAULT_LIMITS = ExtractLimits()
 
 
 # --------------------------------------------------------------------------- checks
-
-
-def png_header(data: bytes) -> tuple[int, int, int, int]:
-    """``(width, height, bit_depth, colour_type)`` from a PNG's signature and IHDR chunk.
-
-    Raises ValueError when ``data`` does not start like a PNG (signature, IHDR first,
-    IHDR length 13, its CRC, sizes > 0, a valid depth/colour-type pair).
-    """
-    if not data.startswith(PNG_SIGNATURE):
-        raise ValueError("not a PNG file (bad signature)")
-    if len(data) < 33:
-        raise ValueError("truncated PNG (no complete IHDR chunk)")
-    length, ctype = struct.unpack(">I4s", data[8:16])
-    if ctype != b"IHDR" or length != 13:
-        raise ValueError("PNG does not start with a valid IHDR chunk")
-    body = data[16:29]
-    (crc,) = struct.unpack(">I", data[29:33])
-    if zlib.crc32(ctype + body) != crc:
-        raise ValueError("PNG IHDR chunk has a bad CRC")
-    width, height, depth, colour, comp, filt, interlace = struct.unpack(">IIBBBBB", body)
-    if width == 0 or height == 0:
-        raise ValueError("PNG has zero width or height")
-    allowed = {0: (1, 2, 4, 8, 16), 2: (8, 16), 3: (1, 2, 4, 8), 4: (8, 16), 6: (8, 16)}
-    if colour not in allowed or depth not in allowed[colour]:
-        raise ValueError(f"PNG has an invalid bit depth {depth} for colour type {colour}")
-    if comp != 0 or filt != 0 or interlace not in (0, 1):
-        raise ValueError("PNG has an invalid compression, filter or interlace method")
-    return width, height, depth, colour
 
 
 def _member_path(info: zipfile.ZipInfo, zip_path: Path, limits: ExtractLimits) -> PurePosixPath:
@@ -318,7 +288,8 @@ def _extract_members(zf: zipfile.ZipFile, members: list[tuple[zipfile.ZipInfo, P
     with atomic_dir(dest_dir) as tmp:
         root = tmp.resolve()
         budget = limits.max_total_bytes
-        for info, rel in _progress(members, "extracting submission", unit="file"):
+        for info, rel in progress_bar(members, desc="extracting submission", unit="file",
+                                      leave=False):
             target = root.joinpath(*rel.parts)
             target.parent.mkdir(parents=True, exist_ok=True)
             # defence in depth: the parent we write into must still lie inside root
@@ -343,7 +314,7 @@ def _extract_members(zf: zipfile.ZipFile, members: list[tuple[zipfile.ZipInfo, P
 def _check_png(head: bytes, info: zipfile.ZipInfo, zip_path: Path,
                limits: ExtractLimits) -> None:
     try:
-        width, height, _, _ = png_header(head)
+        width, height, _, _ = read_header(head)
     except ValueError as exc:
         raise IvosError(f"member {info.filename!r}: {exc}", file=zip_path) from exc
     if max(width, height) > limits.max_image_side:
@@ -382,23 +353,15 @@ def write_zip(out: Path, files: dict[str, Path | bytes]) -> dict[str, str]:
     the same inputs give the same bytes. Files are streamed (not held in memory); the
     zip is written atomically. Returns {member: sha256 hex}.
     """
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
     sums: dict[str, str] = {}
-    try:
-        with os.fdopen(fd, "wb") as fh, zipfile.ZipFile(fh, "w") as zf:
-            for name in sorted(files):
-                src = files[name]
-                with zf.open(_zip_info(name), "w") as dst:
-                    sums[name] = _copy_hashing(src, dst)
-            with zf.open(_zip_info(MANIFEST_NAME), "w") as dst:
-                dst.write(format_manifest(sums).encode("utf-8"))
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+    # mode=None: the zip keeps mkstemp's 0o600, as it always had
+    with atomic_open(out, mode=None) as fh, zipfile.ZipFile(fh, "w") as zf:
+        for name in sorted(files):
+            src = files[name]
+            with zf.open(_zip_info(name), "w") as dst:
+                sums[name] = _copy_hashing(src, dst)
+        with zf.open(_zip_info(MANIFEST_NAME), "w") as dst:
+            dst.write(format_manifest(sums).encode("utf-8"))
     return sums
 
 
@@ -439,16 +402,6 @@ class PackSummary:
     sha256: str
 
 
-def _progress(items: list[Any], desc: str, unit: str = "frame") -> Any:
-    """A tqdm bar on stderr over ``items``, shown only on a terminal."""
-    import sys
-
-    from tqdm import tqdm
-
-    return tqdm(items, desc=desc, unit=unit, file=sys.stderr,
-                disable=not sys.stderr.isatty(), leave=False)
-
-
 def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str, Path]:
     """Check a results folder against the plan ``units`` on index ``idx`` and return
     {``<sequence_id>/<name>.png``: file} of every prediction in it.
@@ -484,7 +437,8 @@ def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str
         seq, f = missing[0]
         raise IvosError(f"{len(missing)} scored frame(s) have no prediction, e.g. "
                         f"{seq}/{frames[seq][f][0]}.png", file=results_dir, frame=f)
-    for seq, f in _progress(sorted(scored), "checking predictions"):
+    for seq, f in progress_bar(sorted(scored), desc="checking predictions", unit="frame",
+                               leave=False):
         name, height, width = frames[seq][f]
         path = prediction_path(results_dir, seq, name)
         arr = read_label_png(path)

@@ -11,8 +11,8 @@ import numpy as np
 
 from ivos_bench import run_folder as rf
 from ivos_bench.atomic import write_bytes
-from ivos_bench.harness.encode import decode_png, encode_label_png
 from ivos_bench.harness.outputs import FOREGROUND_Q
+from ivos_bench.png import decode_png, encode_label_png
 
 
 def merge_sequence(run_dir: Path, seq: str, units: Sequence[tuple[int, int]]) -> int:

@@ -16,9 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ivos_bench import run_folder as rf
-from ivos_bench.harness.encode import encode_grey_png, encode_label_png
 from ivos_bench.harness.outputs import Output
 from ivos_bench.index.protocols import Evaluation
+from ivos_bench.png import encode_grey_png, encode_label_png
 
 #: Frames scored per ``score_sequence`` call (bounds the label maps held in memory).
 SCORE_CHUNK = 64

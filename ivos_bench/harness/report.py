@@ -8,6 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ivos_bench.harness.worker import UnitResult
+from ivos_bench.progress import progress_bar, show_progress
 
 
 class RunProgress:
@@ -18,15 +19,13 @@ class RunProgress:
                  log: Callable[[str], None] | None) -> None:
         self.units_total = total_units
         self.units_done = 0
-        tty = sys.stderr.isatty() if enabled is None else enabled
+        tty = show_progress(enabled)
         self.log = log if log is not None else (None if tty or enabled is False else
                                                 lambda m: print(m, file=sys.stderr, flush=True))
         self.bar: Any = None
-        if tty and enabled is not False:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total_frames, unit="frame", file=sys.stderr, dynamic_ncols=True,
-                            desc=f"units 0/{total_units}")
+        if tty:
+            self.bar = progress_bar(total=total_frames, unit="frame", dynamic_ncols=True,
+                                    desc=f"units 0/{total_units}", show=True)
 
     def frames(self, n: int) -> None:
         """``n`` more frames scored (live progress of in-process units)."""

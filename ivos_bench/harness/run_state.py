@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import datetime as _dt
 import io
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ivos_bench import run_folder as rf
-from ivos_bench.atomic import write_bytes
+from ivos_bench.atomic import AtomicWriter, write_bytes
 from ivos_bench.harness.merge import merge_sequence
 from ivos_bench.harness.worker import UnitResult
 
@@ -42,32 +41,6 @@ def parquet_bytes(df: Any) -> bytes:
     return buf.getvalue()
 
 
-class _Writer:
-    """Atomic file writes (temp sibling + ``os.replace``, like :mod:`ivos_bench.atomic`)
-    for the many small files of a run: folders are created once, the temp name is fixed
-    (only this process writes ``RUN_DIR``)."""
-
-    def __init__(self, root: Path) -> None:
-        self.root = root
-        self.made: set[Path] = set()
-        self.suffix = f".{os.getpid()}.tmp"
-
-    def write(self, rel: str, data: bytes) -> None:
-        path = self.root / rel
-        folder = path.parent
-        if folder not in self.made:
-            folder.mkdir(parents=True, exist_ok=True)
-            self.made.add(folder)
-        tmp = folder / f".{path.name}{self.suffix}"
-        try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-            os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-
-
 class RunState:
     """``RUN_DIR`` and its run.json (``run``; keys starting with ``_`` stay private) for
     the plan's ``units``; ``coverage``: ``ivos_bench.harness.plan.coverage(units)``."""
@@ -79,7 +52,7 @@ class RunState:
         self.units = units
         self.coverage = coverage
         self.parts: dict[int, Any] = {}
-        self.writer = _Writer(run_dir)
+        self.writer = AtomicWriter(run_dir)
 
     def public(self) -> dict[str, Any]:
         """run.json as written (the private ``_`` keys left out)."""

@@ -29,12 +29,12 @@ from numpy.typing import NDArray
 
 from ivos_bench import run_folder as rf
 from ivos_bench.errors import IvosError
-from ivos_bench.harness.encode import encode_grey_png
 from ivos_bench.harness.feed import SegmentClock, run_sequence
 from ivos_bench.harness.index_cache import open_index_cached
 from ivos_bench.harness.outputs import OutputError, validate
 from ivos_bench.harness.plan import taught_objects, unit_seed
 from ivos_bench.harness.post import FramePost
+from ivos_bench.png import encode_grey_png
 from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
 
 
