@@ -23,7 +23,7 @@ def pick_device(name: str = "auto") -> torch.device:
     return torch.device(name)
 
 
-def _resize(img: np.ndarray, max_side: int, min_side: int = 0) -> np.ndarray:
+def resize_frame(img: np.ndarray, max_side: int, min_side: int = 0) -> np.ndarray:
     """``img`` shrunk to a long side of at most ``max_side`` px, or enlarged to at least
     ``min_side`` px (0: no limit)."""
     h, w = img.shape[:2]
@@ -58,9 +58,9 @@ def _to_size(prob: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 def student_prob(student: Student, frame: np.ndarray, device: torch.device,
                  max_side: int = 0, min_side: int = 0) -> np.ndarray:
     """Foreground probability float32 (H, W) of one RGB frame (processed at a long side
-    between ``min_side`` and ``max_side``, see ``_resize``)."""
+    between ``min_side`` and ``max_side``, see ``resize_frame``)."""
     _check_frame(frame)
-    small = _resize(frame, max_side, min_side)
+    small = resize_frame(frame, max_side, min_side)
     logits = student(to_tensor([small], device))[0]
     return _to_size(torch.sigmoid(logits).cpu().numpy().astype(np.float32), frame.shape)
 
@@ -70,7 +70,7 @@ def teacher_prob(teacher: Teacher, frame: np.ndarray, flow: np.ndarray, device: 
                  max_side: int = 0, min_side: int = 0) -> np.ndarray:
     """Foreground probability float32 (H, W) of ``frame`` given its motion ``flow`` (H, W, 2)."""
     _check_frame(frame)
-    small = _resize(frame, max_side, min_side)
+    small = resize_frame(frame, max_side, min_side)
     if small.shape[:2] != flow.shape[:2]:
         s = small.shape[1] / flow.shape[1]
         flow = cv2.resize(flow, (small.shape[1], small.shape[0]), interpolation=cv2.INTER_AREA) * s
@@ -82,7 +82,7 @@ def teacher_probs(teacher: Teacher, frames: Sequence[np.ndarray], device: torch.
                   flow_preset: str = "fast", max_side: int = 0,
                   min_side: int = 0) -> list[np.ndarray]:
     """Teacher probabilities of consecutive ``frames`` (flow between neighbours)."""
-    small = [_resize(f, max_side, min_side) for f in frames]
+    small = [resize_frame(f, max_side, min_side) for f in frames]
     flows = frame_flows(small, flow_preset)
     return [teacher_prob(teacher, f, fl, device, max_side, min_side)
             for f, fl in zip(frames, flows, strict=True)]
@@ -131,7 +131,7 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
         return student, []
-    imgs = [_resize(f, max_side, min_side) for f in frames]
+    imgs = [resize_frame(f, max_side, min_side) for f in frames]
     hw = imgs[0].shape[:2]
     if any(i.shape[:2] != hw for i in imgs):
         raise ValueError("teaching frames differ in size")

@@ -168,7 +168,7 @@ class TeacherSegmenter(_TorchSegmenter):
 
     def segment_video(self, frames: Iterable[np.ndarray]) -> Iterator[np.ndarray]:
         """Each frame with the forward flow to the next (the last: the reversed flow back)."""
-        from baselines.motadapt.adapt import _resize, teacher_prob
+        from baselines.motadapt.adapt import resize_frame, teacher_prob
         from baselines.motadapt.flow import dis_flow
 
         ms, mn, preset = self.config.max_side, self._min_side, self.config.flow_preset
@@ -176,15 +176,15 @@ class TeacherSegmenter(_TorchSegmenter):
         cur: np.ndarray | None = None
         for nxt in frames:
             if cur is not None:
-                flow = dis_flow(_resize(cur, ms, mn), _resize(nxt, ms, mn), preset)
+                flow = dis_flow(resize_frame(cur, ms, mn), resize_frame(nxt, ms, mn), preset)
                 yield teacher_prob(self._teacher, cur, flow, self._device, ms, mn)
             prev, cur = cur, nxt
         if cur is not None:
             if prev is None:
-                small = _resize(cur, ms, mn)
+                small = resize_frame(cur, ms, mn)
                 flow = np.zeros((*small.shape[:2], 2), np.float32)
             else:
-                flow = -dis_flow(_resize(cur, ms, mn), _resize(prev, ms, mn), preset)
+                flow = -dis_flow(resize_frame(cur, ms, mn), resize_frame(prev, ms, mn), preset)
             yield teacher_prob(self._teacher, cur, flow, self._device, ms, mn)
 
 

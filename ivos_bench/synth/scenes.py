@@ -18,8 +18,8 @@ from ivos_bench.synth.shapes import (
     TEX,
     Appearance,
     Silhouette,
-    _face,
     appearance,
+    face_texture,
     silhouette,
     stable_rng,
 )
@@ -339,8 +339,8 @@ def render_davis(seed: int, name: str, num_frames: int, height: int, width: int,
             movers.append(_Mover(f"obj{k + 1}", size, start, vel, spin, grow, silhouette(cat),
                                  look, None, None))
         else:
-            tex = _face(look_rng, look_rng.uniform(30, 230, 3).astype(np.float32),
-                        (-0.2, 0.2) if look_rng.random() < 0.5 else None, True)
+            tex = face_texture(look_rng, look_rng.uniform(30, 230, 3).astype(np.float32),
+                               (-0.2, 0.2) if look_rng.random() < 0.5 else None, True)
             movers.append(_Mover(f"obj{k + 1}", size, start, vel, spin, grow, None, None,
                                  _blob(look_rng), tex))
     pan = rng.uniform(-pad, pad, 2)

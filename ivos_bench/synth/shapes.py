@@ -193,8 +193,11 @@ def _jitter(rng: np.random.Generator, rgb: tuple[int, int, int], amount: float) 
     return np.clip(np.asarray(rgb, np.float32) + rng.normal(0, amount, 3), 10, 250)
 
 
-def _face(rng: np.random.Generator, base: np.ndarray, label: tuple[float, float] | None,
-          cylinder: bool) -> np.ndarray:
+def face_texture(rng: np.random.Generator, base: np.ndarray,
+                 label: tuple[float, float] | None, cylinder: bool) -> np.ndarray:
+    """A ``TEX`` x ``TEX`` uint8 RGB texture of colour ``base`` drawn from ``rng``: a
+    patterned label band between heights ``label`` (-0.5..0.5) or, without one, soft spots;
+    fine grain; shaded towards the sides for a ``cylinder``."""
     v, u = np.mgrid[0:TEX, 0:TEX].astype(np.float32) / (TEX - 1) - 0.5
     img = np.broadcast_to(base, (TEX, TEX, 3)).astype(np.float32).copy()
     if label is not None:
@@ -230,12 +233,12 @@ def appearance(seed: int, category: str, instance: str) -> Appearance:
     k = int(digits) - 1 if digits else int(rng.integers(len(palette)))
     base = _jitter(rng, palette[k % len(palette)], 12)
     cyl = category not in ("cereal", "milk", "plate", "banana")
-    front = _face(rng, base, sil.label, cyl)
+    front = face_texture(rng, base, sil.label, cyl)
     back_base = _jitter(rng, palette[(k + 1) % len(palette)], 20) * 0.5 + rng.uniform(
         20, 235, 3).astype(np.float32) * 0.5
-    back = _face(rng, back_base, None if sil.label is None else (sil.label[0] - 0.1, sil.label[1]),
-                 cyl)
+    back = face_texture(rng, back_base,
+                        None if sil.label is None else (sil.label[0] - 0.1, sil.label[1]), cyl)
     top_base = rng.uniform(20, 235, 3).astype(np.float32)
-    top = _face(rng, top_base, None, False)
+    top = face_texture(rng, top_base, None, False)
     size = float(rng.uniform(0.85, 1.15))
     return Appearance(category, instance, front, back, top, size)

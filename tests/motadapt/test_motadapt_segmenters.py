@@ -215,12 +215,13 @@ def test_preset_adaptation_defaults(tmp_path: Path) -> None:
 
 
 def test_min_side_enlarges_small_frames_to_the_training_side(tmp_path: Path) -> None:
-    from baselines.motadapt.adapt import _resize
+    from baselines.motadapt.adapt import resize_frame
 
     img = np.zeros((30, 40, 3), np.uint8)
-    assert _resize(img, 0, 80).shape == (60, 80, 3)
-    assert _resize(img, 0, 0).shape == (30, 40, 3) and _resize(img, 0, 20).shape == (30, 40, 3)
-    assert _resize(img, 20, 80).shape == (15, 20, 3)
+    assert resize_frame(img, 0, 80).shape == (60, 80, 3)
+    assert resize_frame(img, 0, 0).shape == (30, 40, 3)
+    assert resize_frame(img, 0, 20).shape == (30, 40, 3)
+    assert resize_frame(img, 20, 80).shape == (15, 20, 3)
     w = tiny_weights(tmp_path)
     frames, _ = clip(1)
     seg = Baseline(_cfg(BaselineConfig, w, min_side=128))
