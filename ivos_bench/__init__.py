@@ -8,11 +8,10 @@ from __future__ import annotations
 
 from typing import Any
 
-__version__ = "0.1.0"
-
 __all__ = ["IvosError", "__version__", "open_index"]
 
 from ivos_bench.errors import IvosError
+from ivos_bench.version import __version__
 
 
 def open_index(path: Any) -> Any:

@@ -19,7 +19,6 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ivos_bench import __version__
 from ivos_bench.atomic import atomic_dir, write_text
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.index.fingerprint import Fingerprint
@@ -28,6 +27,7 @@ from ivos_bench.index.schema import INFO_PATH, SCHEMA_VERSION, SORT_KEYS, TABLES
 from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
 from ivos_bench.layouts import load_layout
 from ivos_bench.layouts.base import LoadedDataset, SequenceSource
+from ivos_bench.version import __version__
 
 
 class Reporter:
