@@ -8,6 +8,7 @@ import types
 
 import click
 import pytest
+from cli_main import run_main
 
 import ivos_bench
 from ivos_bench import cli
@@ -40,14 +41,6 @@ def fake_verbs(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ivos_bench_fake_verbs", module)
     for name in ("located", "unreadable", "crash"):
         monkeypatch.setitem(cli.VERBS, name, (f"ivos_bench_fake_verbs:{name}", f"fake {name}"))
-
-
-def run_main(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as exc:
-        cli.main(argv)
-    out, err = capsys.readouterr()
-    code = exc.value.code
-    return (code if isinstance(code, int) else 1), out, err
 
 
 def test_help_lists_every_verb_with_its_summary(capsys: pytest.CaptureFixture[str]) -> None:

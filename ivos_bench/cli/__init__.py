@@ -3,6 +3,8 @@
 Verbs are loaded lazily from :data:`VERBS` so that ``ivos-bench --help`` imports no
 verb module (and so no numpy/torch/rerun). To add a verb: write
 ``ivos_bench/cli/<verb>.py`` with a click command and add one line to ``VERBS``.
+Plugins add verbs through the ``ivos_bench.commands`` entry-point group
+(:mod:`ivos_bench.cli.plugins`, docs/plugins.md), listed and loaded just as lazily.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from collections.abc import Sequence
 import click
 
 from ivos_bench import __version__
+from ivos_bench.cli.plugins import load_verb, origin, plugin_verbs, warn_ignored
 from ivos_bench.errors import IvosError
 
 #: verb -> ("module:attribute", one-line summary shown by --help). Keep sorted by workflow.
@@ -38,8 +41,6 @@ VERBS: dict[str, tuple[str, str]] = {
         "Run a segmenter under a protocol into RUN_DIR."),
     "evaluate": ("ivos_bench.cli.evaluate:evaluate",
         "Score results or a submission: J, F, mIoU, FBMS."),
-    "train": ("ivos_bench.cli.train:train",
-        "Train the MotAdapt teacher or student on an index."),
     "leaderboard": ("ivos_bench.cli.leaderboard:leaderboard",
         "Add runs to the leaderboard, rank them, render pages."),
     "submit": ("ivos_bench.cli.submit:submit",
@@ -52,14 +53,19 @@ _state = {"debug": False}
 
 
 class LazyGroup(click.Group):
-    """A click group whose subcommands are imported only when invoked."""
+    """A click group of the core :data:`VERBS` and the plugin verbs, each imported only
+    when invoked. A plugin verb that cannot be used is an :class:`IvosError`."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
-        return list(VERBS)
+        return [*VERBS, *plugin_verbs(VERBS).verbs]
 
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name not in VERBS:
-            return None
+            plugins = plugin_verbs(VERBS)
+            if cmd_name in plugins.ignored:
+                raise IvosError(plugins.ignored[cmd_name])
+            ep = plugins.verbs.get(cmd_name)
+            return None if ep is None else load_verb(cmd_name, ep)
         target, _ = VERBS[cmd_name]
         module_name, attr = target.split(":")
         command = getattr(importlib.import_module(module_name), attr)
@@ -70,6 +76,11 @@ class LazyGroup(click.Group):
         rows = [(name, summary) for name, (_, summary) in VERBS.items()]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
+        plugins = plugin_verbs(VERBS)
+        warn_ignored(plugins)
+        if plugins.verbs:
+            with formatter.section("Plugin commands (see ivos-bench VERB --help)"):
+                formatter.write_dl([(name, origin(ep)) for name, ep in plugins.verbs.items()])
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})

@@ -1,4 +1,8 @@
-"""``ivos-bench train``: train the MotAdapt teacher or student on an index (docs/motadapt.md)."""
+"""``ivos-bench train``: train the MotAdapt teacher or student on an index (docs/motadapt.md).
+
+A plugin verb, registered in the ``ivos_bench.commands`` entry-point group
+(docs/plugins.md); torch is imported only when it runs, not for ``--help``.
+"""
 
 from __future__ import annotations
 
