@@ -1,5 +1,8 @@
 """The IVOS raw (curator) layout: one folder per recording session (docs/data-layout.md §1).
 
+This module is the one place that says what a raw dataset is: its ``dataset.json``, which
+folders are sessions (:func:`session_folders`), which files are frames (:func:`list_frames`)
+and which file is a session's annotation file (:func:`read_session_folder`).
 ``find_sessions(root)`` lists the sessions with their ``session.json`` and files; it only
 reads ``dataset.json``/``session.json`` and lists folders, never an image or annotation.
 """
@@ -8,7 +11,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,28 +24,53 @@ if TYPE_CHECKING:
 #: Frame file extensions read from ``frames/`` (compared lower-case).
 FRAME_EXTENSIONS = (".jpg", ".jpeg", ".png")
 DEFAULT_ANNOTATION = "annotations.json"
+DATASET_FILE = "dataset.json"
+SESSION_FILE = "session.json"
+FRAMES_DIR = "frames"
+#: Where session folders lie below the root, by kind.
+_SESSION_GLOBS = (("teaching", "teaching/*/*/*/*"), ("task", "tasks/*/*/*"))
 
 
-@dataclass
-class RawSession:
-    """One recording session folder.
+@dataclass(kw_only=True)
+class SessionFolder:
+    """One session folder as the layout reads it, wherever it lies.
 
-    ``sequence_id`` is the folder relative to the root (``teaching/<cat>/<inst>/<transf>/<illum>``
-    or ``tasks/<task>/<actor>/<session>``); ``kind`` ``teaching`` or ``task`` (from the path);
-    ``meta`` the parsed ``session.json``; ``frames`` the frame files sorted by name (frame
-    index = position); ``frame_bytes`` their sizes in bytes; the other paths are None when the
-    file is absent.
+    ``meta`` is the parsed ``session.json``; ``frames`` the frame files of ``frames/`` sorted
+    by name (frame index = position), ``frame_bytes`` their sizes in bytes;
+    ``annotation_name`` the annotation file ``session.json`` names (default
+    ``annotations.json``); the paths are None when the file is absent.
     """
 
     path: Path
-    sequence_id: str
-    kind: str
     meta: dict[str, Any]
     frames: list[Path]
+    frame_bytes: list[int]
+    annotation_name: str
     annotation_path: Path | None
     waypoints_path: Path | None
     trajectory_path: Path | None
-    frame_bytes: list[int] = field(default_factory=list)
+
+    @property
+    def meta_file(self) -> Path:
+        """The session's ``session.json``."""
+        return self.path / SESSION_FILE
+
+    @property
+    def frames_dir(self) -> Path:
+        """The session's ``frames/`` folder (it may be missing)."""
+        return self.path / FRAMES_DIR
+
+
+@dataclass(kw_only=True)
+class RawSession(SessionFolder):
+    """A session of a raw dataset.
+
+    ``sequence_id`` is the folder relative to the root (``teaching/<cat>/<inst>/<transf>/<illum>``
+    or ``tasks/<task>/<actor>/<session>``); ``kind`` ``teaching`` or ``task`` (from the path).
+    """
+
+    sequence_id: str
+    kind: str
 
     @property
     def path_fields(self) -> dict[str, str]:
@@ -56,7 +84,7 @@ class RawSession:
 
 def is_raw_root(root: Path) -> bool:
     """True when ``root/dataset.json`` says ``"layout": "ivos-raw"``."""
-    path = root / "dataset.json"
+    path = root / DATASET_FILE
     if not path.is_file():
         return False
     try:
@@ -69,10 +97,10 @@ def is_raw_root(root: Path) -> bool:
 def read_dataset_meta(root: str | Path) -> dict[str, Any]:
     """The parsed ``ROOT/dataset.json`` of a raw dataset."""
     root = Path(root)
-    data = read_json_object(root / "dataset.json")
+    data = read_json_object(root / DATASET_FILE)
     if data.get("layout") != "ivos-raw":
         raise IvosError(f'"layout" must be "ivos-raw", not {data.get("layout")!r}',
-                        file=root / "dataset.json")
+                        file=root / DATASET_FILE)
     return data
 
 
@@ -92,43 +120,57 @@ def list_frames(folder: Path) -> tuple[list[Path], list[int]]:
     return [folder / n for n, _ in entries], [s for _, s in entries]
 
 
-def _session(root: Path, folder: Path, kind: str) -> RawSession:
-    meta = read_json_object(folder / "session.json")
-    frames, sizes = list_frames(folder / "frames")
+def read_session_folder(folder: Path) -> SessionFolder:
+    """The session in ``folder``, not placed in a dataset.
+
+    Raises InputUnreadable (file, line, column) for an unreadable ``session.json``, IvosError
+    naming it when it is not an object or its ``annotation`` is not a plain file name.
+    """
+    meta = read_json_object(folder / SESSION_FILE)
+    frames, sizes = list_frames(folder / FRAMES_DIR)
     ann_name = meta.get("annotation", DEFAULT_ANNOTATION)
     if not isinstance(ann_name, str) or not ann_name or "/" in ann_name or "\\" in ann_name:
         raise IvosError(f'"annotation" must be a file name, not {ann_name!r}',
-                        file=folder / "session.json")
+                        file=folder / SESSION_FILE)
     ann = folder / ann_name
     wp = folder / "waypoints.csv"
     tr = folder / "trajectory.csv"
-    return RawSession(path=folder, sequence_id=folder.relative_to(root).as_posix(), kind=kind,
-                      meta=meta, frames=frames, frame_bytes=sizes,
-                      annotation_path=ann if ann.is_file() else None,
-                      waypoints_path=wp if wp.is_file() else None,
-                      trajectory_path=tr if tr.is_file() else None)
+    return SessionFolder(path=folder, meta=meta, frames=frames, frame_bytes=sizes,
+                         annotation_name=ann_name,
+                         annotation_path=ann if ann.is_file() else None,
+                         waypoints_path=wp if wp.is_file() else None,
+                         trajectory_path=tr if tr.is_file() else None)
+
+
+def read_session(root: Path, folder: Path, kind: str) -> RawSession:
+    """The session in ``folder`` of the dataset ``root``, of ``kind`` (as
+    :func:`session_folders` gives them); raises as :func:`read_session_folder`."""
+    found = read_session_folder(folder)
+    return RawSession(**vars(found), sequence_id=folder.relative_to(root).as_posix(), kind=kind)
+
+
+def session_folders(root: Path) -> list[tuple[Path, str]]:
+    """``(folder, kind)`` of every session below ``root``, sorted by sequence id (nothing is
+    read). A session is a folder ``teaching/*/*/*/*`` (kind ``teaching``) or ``tasks/*/*/*``
+    (kind ``task``) holding ``session.json``."""
+    found = [(meta_path.parent, kind) for kind, pattern in _SESSION_GLOBS
+             for meta_path in root.glob(f"{pattern}/{SESSION_FILE}")]
+    return sorted(found, key=lambda fk: fk[0].relative_to(root).as_posix())
 
 
 def find_sessions(root: str | Path) -> list[RawSession]:
-    """Every session of a raw dataset, sorted by sequence id.
+    """Every session of a raw dataset (:func:`session_folders`), sorted by sequence id.
 
-    A session is a folder ``teaching/*/*/*/*`` or ``tasks/*/*/*`` holding ``session.json``.
     Raises InputUnreadable when ``root`` is not a raw dataset, IvosError (naming the file)
     for an unreadable ``session.json``.
     """
     root = Path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
-    if not (root / "dataset.json").is_file():
-        raise InputUnreadable("not an IVOS raw dataset: no dataset.json", file=root)
+    if not (root / DATASET_FILE).is_file():
+        raise InputUnreadable(f"not an IVOS raw dataset: no {DATASET_FILE}", file=root)
     read_dataset_meta(root)
-    found: list[RawSession] = []
-    for pattern, kind in (("teaching/*/*/*/*/session.json", "teaching"),
-                          ("tasks/*/*/*/session.json", "task")):
-        for meta_path in root.glob(pattern):
-            found.append(_session(root, meta_path.parent, kind))
-    found.sort(key=lambda s: s.sequence_id)
-    return found
+    return [read_session(root, folder, kind) for folder, kind in session_folders(root)]
 
 
 def session_problems(session: RawSession) -> list[str]:
@@ -147,7 +189,7 @@ def session_problems(session: RawSession) -> list[str]:
     if not session.frames:
         problems.append("frames/ holds no frames")
     if session.annotation_path is None:
-        problems.append(f"no annotation file {meta.get('annotation', DEFAULT_ANNOTATION)}")
+        problems.append(f"no annotation file {session.annotation_name}")
     return problems
 
 
@@ -180,7 +222,7 @@ def load_raw(root: str | Path) -> LoadedDataset:
     warnings: list[str] = []
     seqs: list[SequenceSource] = []
     for s in sessions:
-        meta_file = s.path / "session.json"
+        meta_file = s.meta_file
         stated = s.meta.get("num_frames")
         if isinstance(stated, int) and stated > len(s.frames):
             raise IvosError(f"frames missing on disk: num_frames is {stated} but "
@@ -207,4 +249,4 @@ def load_raw(root: str | Path) -> LoadedDataset:
         warnings.append(f"{root}: no sessions found under teaching/ or tasks/")
     name = dmeta.get("name") if isinstance(dmeta.get("name"), str) else root.name
     return LoadedDataset(layout="raw", name=str(name), root=root, sequences=seqs,
-                         warnings=warnings, meta_files=[root / "dataset.json"])
+                         warnings=warnings, meta_files=[root / DATASET_FILE])
