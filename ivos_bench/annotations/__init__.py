@@ -1,9 +1,10 @@
 """VIA annotations: the typed model, readers and writers of every VIA version,
-rasterization under the pixel-centre convention, validation and conversion.
+rasterization under the pixel-centre convention, checks of one VIA file and conversion.
 
 Public API (docs/annotations.md): :func:`read_via`, :func:`write_via`,
-:func:`polygon_mask`, :func:`shape_mask`, :func:`validate_path`; conversion in
-:mod:`ivos_bench.annotations.convert` and :mod:`ivos_bench.annotations.coco`.
+:func:`polygon_mask`, :func:`shape_mask`, :func:`check_via_file`; conversion in
+:mod:`ivos_bench.annotations.convert` and :mod:`ivos_bench.annotations.coco`. Validating a
+folder or a dataset needs the layout: :func:`ivos_bench.layouts.validate.validate_path`.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from ivos_bench.annotations.model import (
 )
 from ivos_bench.annotations.raster import polygon_mask, shape_mask
 from ivos_bench.annotations.schema import CATEGORIES
-from ivos_bench.annotations.validate import Problem, validate_path
+from ivos_bench.annotations.validate import Problem, SessionInfo, check_via_file
 from ivos_bench.annotations.via_read import ReadIssue, parse_via, read_via
 from ivos_bench.annotations.via_write import render_via, write_via
 
@@ -31,16 +32,17 @@ __all__ = [
     "Problem",
     "ReadIssue",
     "Region",
+    "SessionInfo",
     "Shape",
     "ShapeKind",
     "TemporalSegment",
     "ViaFile",
     "ViaProject",
+    "check_via_file",
     "parse_via",
     "polygon_mask",
     "read_via",
     "render_via",
     "shape_mask",
-    "validate_path",
     "write_via",
 ]

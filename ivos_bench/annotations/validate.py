@@ -1,14 +1,14 @@
-"""Find everything wrong with VIA annotations, alone or inside a dataset.
+"""Find everything wrong with one VIA file, alone or against the frames it annotates.
 
-:func:`validate_path` takes a VIA file, a frames folder holding a VIA file, or an IVOS raw
-dataset root (``ROOT/dataset.json`` + ``*/session.json``, docs/data-layout.md) and returns
-every :class:`Problem` found, each located by file, frame and region (and line/column for
-syntax errors). Image sizes come from image headers only (Pillow's lazy open).
+:func:`check_via_file` returns every :class:`Problem` of a VIA file, each located by file,
+frame and region (and line/column for syntax errors); given the file names of its frames
+folder, their sizes and what ``session.json`` says (:class:`SessionInfo`), it also checks
+the file against them. Finding the frames, sizes and sessions of a folder or a dataset is
+the layout's job: :func:`ivos_bench.layouts.validate.validate_path`.
 """
 
 from __future__ import annotations
 
-import json
 import math
 import re
 from collections import Counter
@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image
 
 from ivos_bench.annotations.geometry import circle_through
 from ivos_bench.annotations.model import ROLES, Region, ShapeKind, ViaProject
@@ -26,8 +25,6 @@ from ivos_bench.annotations.schema import CATEGORIES
 from ivos_bench.annotations.via_read import ReadIssue, parse_via
 from ivos_bench.errors import InputUnreadable, IvosError
 
-FRAME_EXTENSIONS = (".jpg", ".jpeg", ".png")
-ANNOTATION_NAMES = ("annotations.json", "annotations.csv")
 _INSTANCE_RE = re.compile(r"^([a-z_]+?)(\d+)$")
 
 
@@ -62,16 +59,36 @@ class Problem:
         return asdict(self)
 
 
-class _Report:
+class Report:
+    """The problems found so far, in the order they were found."""
+
     def __init__(self) -> None:
         self.problems: list[Problem] = []
 
     def add(self, severity: str, code: str, message: str, file: str | Path | None = None,
             frame: str | None = None, region: int | None = None, line: int | None = None,
             column: int | None = None) -> None:
+        """Record one problem."""
         self.problems.append(Problem(severity, code, message,
                                      None if file is None else str(file), frame, region, line,
                                      column))
+
+    def add_error(self, exc: IvosError, code: str, file: str | Path) -> None:
+        """Record ``exc`` as an error in ``file``, with the line and column it names."""
+        loc = exc.location
+        self.add("error", code, exc.message, file, None, None, loc.line if loc else None,
+                 loc.column if loc else None)
+
+
+@dataclass(frozen=True)
+class SessionInfo:
+    """What ``session.json`` says about the frames a VIA file annotates: ``fps`` (None:
+    unknown), ``size`` (width, height) of every frame (None: unknown) and, for a teaching
+    session, the taught ``instance`` (else None)."""
+
+    fps: float | None
+    size: tuple[int, int] | None
+    instance: str | None
 
 
 # ---------------------------------------------------------------- geometry checks
@@ -122,7 +139,7 @@ def _segments_intersect(p: np.ndarray) -> tuple[str, int, int] | None:
     return None
 
 
-def _check_region(rep: _Report, file: str, frame: str, r: Region,
+def _check_region(rep: Report, file: str, frame: str, r: Region,
                   size: tuple[int, int] | None) -> None:
     k, p = r.shape.kind, r.shape.params
     pts = r.shape.points
@@ -203,7 +220,7 @@ def _extent(r: Region) -> tuple[tuple[float, float], tuple[float, float]]:
         (float(pts[:, 1].min()), float(pts[:, 1].max()))
 
 
-def _check_fields(rep: _Report, file: str, frame: str, r: Region) -> None:
+def _check_fields(rep: Report, file: str, frame: str, r: Region) -> None:
     def err(code: str, msg: str) -> None:
         rep.add("error", code, msg, file, frame, r.index)
 
@@ -243,23 +260,21 @@ def _shape_key(r: Region) -> tuple[Any, ...]:
 # ---------------------------------------------------------------- one VIA file
 
 
-def _issues_to_problems(rep: _Report, path: Path, issues: Iterable[ReadIssue]) -> None:
+def _issues_to_problems(rep: Report, path: Path, issues: Iterable[ReadIssue]) -> None:
     for i in issues:
         code = "not-finite" if "not finite" in i.message else "malformed"
         rep.add(i.severity, code, i.message, path, i.frame, i.region, i.line, i.column)
 
 
-def _read(rep: _Report, path: Path, fps: float | None) -> ViaProject | None:
+def _read(rep: Report, path: Path, fps: float | None) -> ViaProject | None:
     issues: list[ReadIssue] = []
     try:
         project = parse_via(path, fps, issues)
     except InputUnreadable as exc:
-        loc = exc.location
-        rep.add("error", "unreadable", exc.message, path, None, None,
-                loc.line if loc else None, loc.column if loc else None)
+        rep.add_error(exc, "unreadable", path)
         return None
     except IvosError as exc:  # defensive: the lenient reader records instead of raising
-        rep.add("error", "malformed", exc.message, path)
+        rep.add_error(exc, "malformed", path)
         return None
     _issues_to_problems(rep, path, issues)
     return project
@@ -277,7 +292,7 @@ def _frame_name(r: Region, frames: list[str] | None) -> str:
     return r.file
 
 
-def _check_project(rep: _Report, path: Path, project: ViaProject,
+def _check_project(rep: Report, path: Path, project: ViaProject,
                    frames: list[str] | None, sizes: dict[str, tuple[int, int]] | None,
                    default_size: tuple[int, int] | None) -> None:
     """Region checks, duplicates, frames not on disk and annotated-frame gaps."""
@@ -326,7 +341,7 @@ def _check_project(rep: _Report, path: Path, project: ViaProject,
         _check_gaps(rep, path, sorted(annotated), frames)
 
 
-def _check_gaps(rep: _Report, path: Path, annotated: list[int], frames: list[str]) -> None:
+def _check_gaps(rep: Report, path: Path, annotated: list[int], frames: list[str]) -> None:
     """Warn where consecutive annotated frames are further apart than the usual step."""
     if len(annotated) < 3:
         return
@@ -341,175 +356,37 @@ def _check_gaps(rep: _Report, path: Path, annotated: list[int], frames: list[str
                     frames[a])
 
 
-# ---------------------------------------------------------------- folders and datasets
+# ---------------------------------------------------------------- entry point
 
 
-def _image_sizes(rep: _Report, folder: Path, names: list[str]) -> dict[str, tuple[int, int]]:
-    sizes = {}
-    for n in names:
-        try:
-            with Image.open(folder / n) as im:  # lazy: reads the header only
-                sizes[n] = (int(im.size[0]), int(im.size[1]))
-        except (OSError, ValueError, SyntaxError) as exc:
-            rep.add("error", "unreadable-image", f"cannot read the image header: {exc}",
-                    folder / n, n)
-    return sizes
+def _check_instances(rep: Report, path: Path, project: ViaProject, frames: list[str] | None,
+                     instance: str) -> None:
+    for r in project.regions:
+        if r.role == "object" and r.instance is not None and r.instance != instance:
+            rep.add("error", "instance-mismatch", f"object region is {r.instance!r} but "
+                    f"this is a teaching session of {instance!r}", path,
+                    _frame_name(r, frames), r.index)
 
 
-def _list_frames(folder: Path) -> list[str]:
-    return sorted(p.name for p in folder.iterdir()
-                  if p.is_file() and p.suffix.lower() in FRAME_EXTENSIONS
-                  and not p.name.startswith("."))
+def check_via_file(path: Path, *, frames: list[str] | None = None,
+                   sizes: dict[str, tuple[int, int]] | None = None,
+                   session: SessionInfo | None = None) -> list[Problem]:
+    """Every problem in the VIA file ``path``; problems are returned, never raised.
 
-
-def _find_via(folder: Path) -> Path | None:
-    for name in ANNOTATION_NAMES:
-        if (folder / name).is_file():
-            return folder / name
-    cands = sorted(p for p in folder.iterdir() if p.is_file()
-                   and p.suffix.lower() in (".json", ".csv") and p.name != "session.json")
-    return cands[0] if len(cands) == 1 else None
-
-
-def _validate_frames_folder(rep: _Report, folder: Path) -> None:
-    via = _find_via(folder)
-    if via is None:
-        raise InputUnreadable("no VIA file (annotations.json/.csv or a single .json/.csv) "
-                              "in this folder", file=folder)
-    frames_dir = folder / "frames" if (folder / "frames").is_dir() else folder
-    frames = _list_frames(frames_dir)
-    sizes = _image_sizes(rep, frames_dir, frames)
-    project = _read(rep, via, None)
-    if project is not None:
-        _check_project(rep, via, project, frames, sizes, None)
-
-
-def _int_field(rep: _Report, path: Path, meta: dict[str, Any], name: str) -> int | None:
-    v = meta.get(name)
-    if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-        rep.add("error", "session-field", f"session.json field {name!r} must be a positive "
-                f"integer, got {json.dumps(v)}", path)
-        return None
-    return v
-
-
-def _validate_session(rep: _Report, root: Path | None, sj: Path,
-                      dataset_fps: float | None) -> None:
-    folder = sj.parent
-    try:
-        meta = json.loads(sj.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        rep.add("error", "unreadable", f"JSON syntax error: {exc.msg}", sj, None, None,
-                exc.lineno, exc.colno)
-        return
-    except (OSError, UnicodeDecodeError) as exc:
-        rep.add("error", "unreadable", f"cannot read: {exc}", sj)
-        return
-    if not isinstance(meta, dict):
-        rep.add("error", "session-field", "session.json must be a JSON object", sj)
-        return
-    width = _int_field(rep, sj, meta, "width")
-    height = _int_field(rep, sj, meta, "height")
-    fps = meta.get("fps", dataset_fps)
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
-        rep.add("error", "session-field", f"session.json field 'fps' must be a positive "
-                f"number, got {json.dumps(fps)}", sj)
-        fps = None
-    if root is not None:
-        _check_path_fields(rep, sj, meta, folder.relative_to(root).parts)
-    frames_dir = folder / "frames"
-    frames = _list_frames(frames_dir) if frames_dir.is_dir() else []
-    if not frames_dir.is_dir():
-        rep.add("error", "no-frames", "session has no frames/ folder", folder)
-    n = meta.get("num_frames")
-    if isinstance(n, int) and not isinstance(n, bool) and n != len(frames):
-        rep.add("error", "frame-count", f"session.json says {n} frames, frames/ has "
-                f"{len(frames)}", sj)
-    sizes = _image_sizes(rep, frames_dir, frames) if frames else {}
-    if width is not None and height is not None:
-        for name, (w, h) in sizes.items():
-            if (w, h) != (width, height):
-                rep.add("error", "image-size", f"image is {w}x{h}, session.json says "
-                        f"{width}x{height}", frames_dir / name, name)
-    ann_name = meta.get("annotation", "annotations.json")
-    ann = folder / str(ann_name)
-    if not ann.is_file():
-        rep.add("warning", "no-annotations", f"session has no annotation file {ann_name!r}",
-                folder)
-        return
-    project = _read(rep, ann, float(fps) if fps else None)
+    ``frames``: the file names of its frames folder sorted by name (frame index =
+    position); with them, annotations for frames not on disk and annotated-frame gaps are
+    found too. ``sizes``: frame name -> (width, height) for the outside-image check.
+    ``session``: also check against ``session.json`` (its fps reads VIA 3 video times).
+    """
+    rep = Report()
+    fps = session.fps if session is not None else None
+    project = _read(rep, path, fps)
     if project is None:
-        return
-    if any(r.time is not None for r in project.regions) and not fps:
-        rep.add("error", "video-without-fps", "VIA 3 video times need the session's fps", ann)
-    default = (width, height) if width and height else None
-    _check_project(rep, ann, project, frames, sizes, default)
-    if meta.get("kind") == "teaching" and isinstance(meta.get("instance"), str):
-        for r in project.regions:
-            if r.role == "object" and r.instance is not None and r.instance != meta["instance"]:
-                rep.add("error", "instance-mismatch", f"object region is {r.instance!r} but "
-                        f"this is a teaching session of {meta['instance']!r}", ann,
-                        _frame_name(r, frames), r.index)
-
-
-def _check_path_fields(rep: _Report, sj: Path, meta: dict[str, Any],
-                       rel: tuple[str, ...]) -> None:
-    names: tuple[str, ...]
-    if len(rel) == 5 and rel[0] == "teaching":
-        names = ("category", "instance", "transformation", "illumination")
-        kind = "teaching"
-    elif len(rel) == 4 and rel[0] == "tasks":
-        names = ("task", "actor", "session")
-        kind = "task"
-    else:
-        rep.add("warning", "session-path", "session folder is neither "
-                "teaching/<category>/<instance>/<transformation>/<illumination> nor "
-                "tasks/<task>/<actor>/<session>", sj)
-        return
-    if meta.get("kind") != kind:
-        rep.add("error", "session-field", f"session.json kind {meta.get('kind')!r} but the "
-                f"folder is a {kind} session", sj)
-    for name, value in zip(names, rel[1:], strict=True):
-        if name in meta and meta[name] != value:
-            rep.add("error", "session-field", f"session.json {name} {meta[name]!r} does not "
-                    f"match the folder {value!r}", sj)
-
-
-def _validate_dataset(rep: _Report, root: Path, progress: bool) -> None:
-    try:
-        info = json.loads((root / "dataset.json").read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        rep.add("error", "unreadable", f"JSON syntax error: {exc.msg}", root / "dataset.json",
-                None, None, exc.lineno, exc.colno)
-        return
-    fps = info.get("fps") if isinstance(info, dict) else None
-    sessions = sorted(root.glob("*/**/session.json"))
-    if not sessions:
-        rep.add("warning", "no-sessions", "dataset has no */session.json", root)
-    from tqdm import tqdm
-
-    for sj in tqdm(sessions, desc="validate", unit="session", disable=not progress):
-        _validate_session(rep, root, sj, fps if isinstance(fps, (int, float)) else None)
-
-
-def validate_path(path: str | Path, *, progress: bool = False) -> list[Problem]:
-    """Every problem in a VIA file, a frames folder with a VIA file, or an IVOS raw
-    dataset root (or one session folder). Raises InputUnreadable when ``path`` does not
-    exist or is a folder holding none of these; problems in files below it are reported,
-    never raised. ``progress`` shows a tqdm bar over a dataset's sessions (stderr)."""
-    path = Path(path)
-    rep = _Report()
-    if path.is_file():
-        project = _read(rep, path, None)
-        if project is not None:
-            _check_project(rep, path, project, None, None, None)
-    elif path.is_dir():
-        if (path / "dataset.json").is_file():
-            _validate_dataset(rep, path, progress)
-        elif (path / "session.json").is_file():
-            _validate_session(rep, None, path / "session.json", None)
-        else:
-            _validate_frames_folder(rep, path)
-    else:
-        raise InputUnreadable("no such file or folder", file=path)
+        return rep.problems
+    if session is not None and not fps and any(r.time is not None for r in project.regions):
+        rep.add("error", "video-without-fps", "VIA 3 video times need the session's fps", path)
+    _check_project(rep, path, project, frames, sizes,
+                   session.size if session is not None else None)
+    if session is not None and session.instance is not None:
+        _check_instances(rep, path, project, frames, session.instance)
     return rep.problems

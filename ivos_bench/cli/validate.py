@@ -26,7 +26,7 @@ def validate(path: str, as_json: bool, strict: bool, max_lines: int) -> None:
     Exit status: 0 no errors (warnings allowed unless --strict), 1 problems found,
     2 some input could not be read at all.
     """
-    from ivos_bench.annotations.validate import validate_path
+    from ivos_bench.layouts.validate import validate_path
 
     problems = validate_path(path, progress=not as_json and sys.stderr.isatty())
     by_sev = Counter(p.severity for p in problems)

@@ -158,6 +158,13 @@ def session_folders(root: Path) -> list[tuple[Path, str]]:
     return sorted(found, key=lambda fk: fk[0].relative_to(root).as_posix())
 
 
+def misplaced_session_files(root: Path) -> list[Path]:
+    """The ``session.json`` files below ``root`` that are in no session folder (at another
+    depth, or outside ``teaching/`` and ``tasks/``): :func:`find_sessions` ignores them."""
+    placed = {folder for folder, _ in session_folders(root)}
+    return sorted(p for p in root.glob(f"*/**/{SESSION_FILE}") if p.parent not in placed)
+
+
 def find_sessions(root: str | Path) -> list[RawSession]:
     """Every session of a raw dataset (:func:`session_folders`), sorted by sequence id.
 

@@ -76,7 +76,7 @@ def test_raw_polygons_rasterize_to_the_rendered_pixels_on_every_frame(tiny_world
 
 
 def test_raw_world_passes_the_validator_without_errors(tiny_worlds) -> None:
-    from ivos_bench.annotations.validate import validate_path
+    from ivos_bench.layouts.validate import validate_path
 
     problems = validate_path(tiny_worlds["raw"])
     assert [p for p in problems if p.severity == "error"] == []

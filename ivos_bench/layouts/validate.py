@@ -1,0 +1,174 @@
+"""Find everything wrong with the VIA annotations of a folder or an IVOS raw dataset.
+
+:func:`validate_path` takes a VIA file, a loose frames folder with its VIA file
+(:mod:`ivos_bench.layouts.frames_folder`), one session folder, or an IVOS raw dataset root
+and returns every :class:`~ivos_bench.annotations.validate.Problem` found, each located by
+file, frame and region. Sessions, their frames and annotation files are the ones the layout
+gives (:mod:`ivos_bench.layouts.raw`, as ``ivos-bench index`` reads them); each VIA file is
+checked by :func:`ivos_bench.annotations.validate.check_via_file`. Image sizes come from
+image headers only (Pillow's lazy open).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from PIL import Image
+
+from ivos_bench.annotations.validate import Problem, Report, SessionInfo, check_via_file
+from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.layouts import frames_folder
+from ivos_bench.layouts.raw import (
+    DATASET_FILE,
+    SESSION_FILE,
+    RawSession,
+    SessionFolder,
+    list_frames,
+    misplaced_session_files,
+    read_dataset_meta,
+    read_session,
+    read_session_folder,
+    session_folders,
+)
+
+
+def _image_sizes(rep: Report, folder: Path, names: list[str]) -> dict[str, tuple[int, int]]:
+    sizes = {}
+    for n in names:
+        try:
+            with Image.open(folder / n) as im:  # lazy: reads the header only
+                sizes[n] = (int(im.size[0]), int(im.size[1]))
+        except (OSError, ValueError, SyntaxError) as exc:
+            rep.add("error", "unreadable-image", f"cannot read the image header: {exc}",
+                    folder / n, n)
+    return sizes
+
+
+def _validate_frames_folder(rep: Report, folder: Path) -> None:
+    via = frames_folder.find_via(folder)
+    if via is None:
+        raise InputUnreadable("no VIA file (annotations.json/.csv or a single .json/.csv) "
+                              "in this folder", file=folder)
+    frames_dir = frames_folder.frames_dir(folder)
+    names = [p.name for p in list_frames(frames_dir)[0]]
+    sizes = _image_sizes(rep, frames_dir, names)
+    rep.problems.extend(check_via_file(via, frames=names, sizes=sizes))
+
+
+def _int_field(rep: Report, path: Path, meta: dict[str, Any], name: str) -> int | None:
+    v = meta.get(name)
+    if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
+        rep.add("error", "session-field", f"session.json field {name!r} must be a positive "
+                f"integer, got {json.dumps(v)}", path)
+        return None
+    return v
+
+
+def _check_placement(rep: Report, s: RawSession) -> None:
+    """``session.json`` against what the session's folder path says."""
+    if s.meta.get("kind") != s.kind:
+        rep.add("error", "session-field", f"session.json kind {s.meta.get('kind')!r} but the "
+                f"folder is a {s.kind} session", s.meta_file)
+    for name, value in s.path_fields.items():
+        if name in s.meta and s.meta[name] != value:
+            rep.add("error", "session-field", f"session.json {name} {s.meta[name]!r} does not "
+                    f"match the folder {value!r}", s.meta_file)
+
+
+def _validate_session(rep: Report, s: SessionFolder, dataset_fps: float | None) -> None:
+    """One session; a dataset's session (RawSession) is also checked against its path."""
+    meta, sj = s.meta, s.meta_file
+    width = _int_field(rep, sj, meta, "width")
+    height = _int_field(rep, sj, meta, "height")
+    fps = meta.get("fps", dataset_fps)
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not fps > 0:
+        rep.add("error", "session-field", f"session.json field 'fps' must be a positive "
+                f"number, got {json.dumps(fps)}", sj)
+        fps = None
+    if isinstance(s, RawSession):
+        _check_placement(rep, s)
+    frames = [p.name for p in s.frames]
+    if not s.frames_dir.is_dir():
+        rep.add("error", "no-frames", "session has no frames/ folder", s.path)
+    n = meta.get("num_frames")
+    if isinstance(n, int) and not isinstance(n, bool) and n != len(frames):
+        rep.add("error", "frame-count", f"session.json says {n} frames, frames/ has "
+                f"{len(frames)}", sj)
+    sizes = _image_sizes(rep, s.frames_dir, frames) if frames else {}
+    if width is not None and height is not None:
+        for name, (w, h) in sizes.items():
+            if (w, h) != (width, height):
+                rep.add("error", "image-size", f"image is {w}x{h}, session.json says "
+                        f"{width}x{height}", s.frames_dir / name, name)
+    if s.annotation_path is None:
+        rep.add("warning", "no-annotations",
+                f"session has no annotation file {s.annotation_name!r}", s.path)
+        return
+    instance = meta.get("instance")
+    info = SessionInfo(fps=float(fps) if fps else None,
+                       size=(width, height) if width and height else None,
+                       instance=instance if meta.get("kind") == "teaching"
+                       and isinstance(instance, str) else None)
+    rep.problems.extend(check_via_file(s.annotation_path, frames=frames, sizes=sizes,
+                                       session=info))
+
+
+def _session_error(rep: Report, folder: Path, exc: IvosError) -> None:
+    code = "unreadable" if isinstance(exc, InputUnreadable) else "session-field"
+    rep.add_error(exc, code, folder / SESSION_FILE)
+
+
+def _validate_dataset(rep: Report, root: Path, progress: bool) -> None:
+    try:
+        info = read_dataset_meta(root)
+    except IvosError as exc:
+        rep.add_error(exc, "unreadable", root / DATASET_FILE)
+        return
+    fps = info.get("fps")
+    dataset_fps = fps if isinstance(fps, (int, float)) else None
+    folders = session_folders(root)
+    if not folders:
+        rep.add("warning", "no-sessions", "dataset has no sessions (teaching/*/*/*/* or "
+                "tasks/*/*/* folders with a session.json)", root)
+    for sj in misplaced_session_files(root):
+        rep.add("warning", "session-path", "session.json is in no session folder "
+                "(teaching/<category>/<instance>/<transformation>/<illumination> or "
+                "tasks/<task>/<actor>/<session>): it is ignored", sj)
+    from tqdm import tqdm
+
+    for folder, kind in tqdm(folders, desc="validate", unit="session", disable=not progress):
+        try:
+            session = read_session(root, folder, kind)
+        except IvosError as exc:
+            _session_error(rep, folder, exc)
+            continue
+        _validate_session(rep, session, dataset_fps)
+
+
+def validate_path(path: str | Path, *, progress: bool = False) -> list[Problem]:
+    """Every problem in a VIA file, a frames folder with a VIA file, one session folder
+    (``session.json``), or an IVOS raw dataset root (``dataset.json``). Raises
+    InputUnreadable when ``path`` does not exist or is a folder holding none of these;
+    problems in files below it are reported, never raised. ``progress`` shows a tqdm bar
+    over a dataset's sessions (stderr)."""
+    path = Path(path)
+    rep = Report()
+    if path.is_file():
+        rep.problems.extend(check_via_file(path))
+    elif path.is_dir():
+        if (path / DATASET_FILE).is_file():
+            _validate_dataset(rep, path, progress)
+        elif (path / SESSION_FILE).is_file():
+            try:
+                session = read_session_folder(path)
+            except IvosError as exc:
+                _session_error(rep, path, exc)
+            else:
+                _validate_session(rep, session, None)
+        else:
+            _validate_frames_folder(rep, path)
+    else:
+        raise InputUnreadable("no such file or folder", file=path)
+    return rep.problems
