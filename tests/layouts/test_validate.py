@@ -1,8 +1,10 @@
-"""validate walks folders and raw datasets as the layout reads them; documented exit codes."""
+"""validate walks folders and raw datasets as the layout reads them: the sessions
+``find_sessions`` lists, their frames and annotation files; documented exit codes."""
 
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -10,6 +12,8 @@ from ivos_layout_builders import make_raw, via2
 from PIL import Image
 
 from ivos_bench.cli import main
+from ivos_bench.errors import IvosError
+from ivos_bench.layouts.raw import find_sessions
 from ivos_bench.layouts.validate import validate_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "annotations" / "examples"
@@ -112,6 +116,59 @@ def test_via_names_with_folders_match_frames_by_base_name(tmp_path):
         "frames/000001.png": [_poly([2, 10, 6], [2, 2, 9])],
         "C:\\\\data\\\\000002.png": [_poly([2, 10, 6], [2, 2, 9])]})))
     assert validate_path(tmp_path) == []
+
+
+def test_validate_checks_exactly_the_sessions_and_frames_the_layout_finds(tmp_path):
+    """A category folder reached through a symlink is a session for the layout (old validate
+    missed it); a session.json outside teaching/ and tasks/ is none (old validate checked it)."""
+    root = make_raw(tmp_path / "ds")
+    outside = tmp_path / "elsewhere" / "mug"
+    shutil.move(root / "teaching" / "mug", outside)
+    (root / "teaching" / "mug").symlink_to(outside, target_is_directory=True)
+    stray = root / "extra" / "s01"
+    shutil.copytree(root / "tasks/pouring/robot/s01", stray)
+    frames = root / "tasks/pouring/robot/s01/frames"
+    (frames / "000006.JPG").write_bytes((frames / "000000.jpg").read_bytes())
+    (frames / ".000007.jpg").write_bytes((frames / "000000.jpg").read_bytes())
+    (frames / "notes.txt").write_text("not a frame")
+    for sj in tmp_path.glob("**/session.json"):  # every session then says how many it has
+        sj.write_text(json.dumps({**json.loads(sj.read_text()), "num_frames": 0}))
+    problems = validate_path(root)
+    counted = {Path(p.file).parent: int(p.message.rsplit(" ", 1)[1])
+               for p in problems if p.code == "frame-count"}
+    assert counted == {s.path: len(s.frames) for s in find_sessions(root)}
+    assert counted[root / "tasks/pouring/robot/s01"] == 7
+    assert [(p.code, p.file) for p in problems if "extra" in str(p.file)] == [
+        ("session-path", str(stray / "session.json"))]
+
+
+def test_a_dataset_json_the_layout_refuses_is_unreadable(tmp_path):
+    root = make_raw(tmp_path / "ds")
+    (root / "dataset.json").write_text('{"layout": "ivos-release"}')
+    with pytest.raises(IvosError, match="ivos-raw"):
+        find_sessions(root)
+    (p,) = validate_path(root)
+    assert (p.severity, p.code, p.file) == ("error", "unreadable", str(root / "dataset.json"))
+    assert "ivos-raw" in p.message
+    (root / "dataset.json").write_text('{"layout":\n "ivos-raw",, }')
+    (p,) = validate_path(root)
+    assert (p.code, p.file, p.line, p.column) == ("unreadable", str(root / "dataset.json"), 2, 13)
+
+
+def test_session_json_problems_name_the_file_and_spare_the_other_sessions(tmp_path):
+    root = make_raw(tmp_path / "ds")
+    bad_name = root / "teaching/mug/mug1/translation/indoor/session.json"
+    bad_name.write_text(json.dumps({**json.loads(bad_name.read_text()),
+                                    "annotation": "../annotations.json"}))
+    broken = root / "tasks/pouring/robot/s01/session.json"
+    broken.write_text('{"kind": "task",\n "fps": }')
+    problems = validate_path(root)
+    errors = [(p.code, p.file, p.line) for p in problems if p.severity == "error"]
+    assert errors == [("unreadable", str(broken), 2), ("session-field", str(bad_name), None)]
+    gaps = {Path(p.file).parent for p in problems if p.code == "annotation-gap"}
+    assert gaps == set((root / "teaching").glob("bottle/bottle1/*/*"))  # still checked
+    with pytest.raises(IvosError):
+        find_sessions(root)
 
 
 def test_one_session_folder_is_checked_without_its_dataset(tmp_path):
