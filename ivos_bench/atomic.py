@@ -1,8 +1,9 @@
 """Atomic outputs: write to a temporary sibling, then rename into place.
 
 An interrupted or failed write leaves whatever was at the destination before intact.
-One file: :func:`write_bytes`/:func:`write_text`, or :func:`atomic_open` to stream it;
-many small files of one process: :class:`AtomicWriter`; a folder: :func:`atomic_dir`.
+One file: :func:`write_bytes`/:func:`write_text`, :func:`atomic_open` to stream it, or
+:func:`atomic_path` for a writer that takes a file name; many small files of one process:
+:class:`AtomicWriter`; a folder: :func:`atomic_dir`.
 """
 
 from __future__ import annotations
@@ -57,6 +58,24 @@ def atomic_open(path: str | Path, *, mode: int | None = _FILE_MODE) -> Iterator[
         yield fh
         if mode is not None:
             os.fchmod(fh.fileno(), mode)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, *, mode: int = _FILE_MODE) -> Iterator[Path]:
+    """The path of an empty temporary sibling of ``path`` that becomes ``path`` when the
+    block succeeds, for writers that take a file name (e.g. rerun's file sink).
+
+    Like :func:`atomic_open`: folders are created as needed, the file gets ``mode``
+    (default: 0o666 less the umask) and, on any exception, is removed while ``path``
+    keeps what it held. OSError creating it propagates.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    with _replacing(tmp, path):
+        os.fchmod(fd, mode)
+        os.close(fd)
+        yield Path(tmp)
 
 
 def write_bytes(path: str | Path, data: bytes) -> None:

@@ -6,7 +6,14 @@ from pathlib import Path
 
 import pytest
 
-from ivos_bench.atomic import AtomicWriter, atomic_dir, atomic_open, write_bytes, write_text
+from ivos_bench.atomic import (
+    AtomicWriter,
+    atomic_dir,
+    atomic_open,
+    atomic_path,
+    write_bytes,
+    write_text,
+)
 from ivos_bench.errors import IvosError
 
 
@@ -137,3 +144,19 @@ def test_atomic_writer_makes_folders_replaces_files_and_cleans_up(tmp_path: Path
     with pytest.raises(FileNotFoundError):
         writer.write("predictions/a/b/00002.png", b"x")
     assert _listing(run) == ["predictions"]
+
+
+def test_atomic_path_hands_a_named_file_that_replaces_the_target_only_on_success(
+        tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "rec.rrd"
+    with atomic_path(target, mode=0o640) as tmp:
+        assert tmp.parent == target.parent and tmp != target and tmp.is_file()
+        tmp.write_bytes(b"first")  # a writer that opens the file by its name
+        assert not target.exists()
+    assert target.read_bytes() == b"first"
+    assert target.stat().st_mode & 0o777 == 0o640
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("the writer failed")
+    assert target.read_bytes() == b"first"
+    assert sorted(p.name for p in target.parent.iterdir()) == ["rec.rrd"]

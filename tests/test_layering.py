@@ -39,9 +39,10 @@ SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("jsonfile", "er
                  ("segmenter", "vocab"),
                  ("annotations", "masks"), ("index", "layouts"), ("submission", "leaderboard"),
                  ("__init__", "index"), ("__main__", "cli")}
-#: What baselines/ may import from ivos_bench: the plugin interface, the leaf helpers and
-#: the top-level package (``open_index``, ``IvosError``, ``__version__``).
-BASELINE_OK = {"segmenter", "errors", "atomic", "__init__"}
+#: What baselines/ may import from ivos_bench: the plugin interface, the leaf helpers
+#: (errors, atomic writes, progress bars) and the top-level package (``open_index``,
+#: ``IvosError``, ``__version__``).
+BASELINE_OK = {"segmenter", "errors", "atomic", "progress", "__init__"}
 
 
 # ---------------------------------------------------------------------------- resolver
@@ -311,7 +312,7 @@ HARNESS_UP = "(higher layer: harness 4 > evaluate 3)"
     # plugins: the interface, the leaf helpers and the top-level package only
     ("baselines.motadapt.train", "from ivos_bench.index.api import open_index",
      ["baselines.motadapt.train imports ivos_bench.index.api.open_index "
-      "(plugins use only __init__, atomic, errors, segmenter)"]),
+      "(plugins use only __init__, atomic, errors, progress, segmenter)"]),
     ("baselines.motadapt.train", "from ivos_bench import open_index, errors", []),
     ("ivos_bench.index.api", "import ivos_bench.nowhere",
      ["ivos_bench.index.api imports ivos_bench.nowhere (no such module)"]),

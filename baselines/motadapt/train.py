@@ -12,7 +12,6 @@ weights are written atomically.
 from __future__ import annotations
 
 import io
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from baselines.motadapt.nets import build, preset
 from baselines.motadapt.weights import save_weights
 from ivos_bench.atomic import write_bytes
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.progress import progress_bar
 
 KINDS = ("student", "teacher")
 
@@ -153,8 +153,6 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     write its weights to ``out``; checkpoints to ``<out>.ckpt`` every
     ``checkpoint_every`` steps; ``resume`` continues from that checkpoint. Returns the
     loss of each step run here."""
-    from tqdm import tqdm
-
     if kind not in KINDS:
         raise IvosError(f"unknown network {kind!r} (use student or teacher)")
     s = settings or TrainSettings()
@@ -173,9 +171,8 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     samples = load_samples(idx, kind, s)
     net.train()
     losses: list[float] = []
-    show = sys.stderr.isatty() if progress is None else progress
-    bar = tqdm(total=s.steps, initial=start, desc=f"train {kind}", unit="step", file=sys.stderr,
-               disable=not show)
+    bar = progress_bar(total=s.steps, initial=start, desc=f"train {kind}", unit="step",
+                       show=progress)
     for step in range(start, s.steps):
         rng = np.random.default_rng([s.seed, step])
         imgs, flows, labs = _batch(samples, rng, s)

@@ -32,6 +32,7 @@ from ivos_bench.layouts.raw import (
     read_session_folder,
     session_folders,
 )
+from ivos_bench.progress import progress_bar
 
 
 def _image_sizes(rep: Report, folder: Path, names: list[str]) -> dict[str, tuple[int, int]]:
@@ -136,9 +137,7 @@ def _validate_dataset(rep: Report, root: Path, progress: bool) -> None:
         rep.add("warning", "session-path", "session.json is in no session folder "
                 "(teaching/<category>/<instance>/<transformation>/<illumination> or "
                 "tasks/<task>/<actor>/<session>): it is ignored", sj)
-    from tqdm import tqdm
-
-    for folder, kind in tqdm(folders, desc="validate", unit="session", disable=not progress):
+    for folder, kind in progress_bar(folders, desc="validate", unit="session", show=progress):
         try:
             session = read_session(root, folder, kind)
         except IvosError as exc:

@@ -8,7 +8,6 @@ import os
 import re
 import shutil
 import sys
-import tempfile
 import uuid
 from collections.abc import Iterable
 from pathlib import Path
@@ -16,6 +15,7 @@ from typing import Any
 
 import rerun as rr
 
+from ivos_bench.atomic import atomic_path
 from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
@@ -109,30 +109,23 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     ids = select_sequences(idx, selection, run_list, run_sequences)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
                              send_properties=False)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-    except OSError as exc:
-        raise IvosError(f"cannot write the recording here: {exc.strerror or exc}",
-                        file=out) from exc
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it 0600; a saved file is for sharing
-    try:
-        rec.save(tmp)
-        log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
-        rec.flush()
-        rec.disconnect()
-        if os.path.getsize(tmp) == 0:  # the file sink reports its failures only in its log
-            raise IvosError("rerun wrote nothing (is the disk full?)", file=out)
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(Exception):
+    with contextlib.ExitStack() as stack:
+        try:  # renamed onto ``out`` when the block completes, removed when it fails
+            tmp = stack.enter_context(atomic_path(out))
+        except OSError as exc:
+            raise IvosError(f"cannot write the recording here: {exc.strerror or exc}",
+                            file=out) from exc
+        try:
+            rec.save(str(tmp))
+            log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+            rec.flush()
             rec.disconnect()
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+            if tmp.stat().st_size == 0:  # the file sink reports its failures only in its log
+                raise IvosError("rerun wrote nothing (is the disk full?)", file=out)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                rec.disconnect()
+            raise
     return out
 
 
