@@ -1,34 +1,40 @@
-"""Loaders of the three on-disk layouts (docs/data-layout.md) and their detection."""
+"""Loaders of the on-disk layouts (docs/data-layout.md) and their detection.
+
+Each layout module owns its format: a ``is_<name>_root(root)`` test and a
+``load_<name>(root) -> LoadedDataset``; :data:`LAYOUT_MODULES` lists them in the order
+detection tries them. Adding a layout: its module, its name in ``ivos_bench.vocab.LAYOUTS``
+and one entry here (tests/layouts/ checks that they agree).
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.layouts import davis, raw, release
+from ivos_bench.layouts.base import LoadedDataset
 from ivos_bench.vocab import LAYOUTS
 
-if TYPE_CHECKING:
-    from ivos_bench.layouts.base import LoadedDataset
+#: Layout name -> (detection, loader), in the order :func:`detect_layout` tries them.
+LAYOUT_MODULES: dict[str, tuple[Callable[[Path], bool], Callable[[str | Path], LoadedDataset]]] = {
+    "raw": (raw.is_raw_root, raw.load_raw),
+    "release": (release.is_release_root, release.load_release),
+    "davis": (davis.is_davis_root, davis.load_davis),
+}
 
 
 def detect_layout(root: str | Path) -> str:
-    """``raw``, ``release`` or ``davis`` for the dataset folder ``root`` (docs/data-layout.md).
+    """The name of the layout of the dataset folder ``root`` (docs/data-layout.md).
 
     Raises InputUnreadable when ``root`` is missing or matches no layout.
     """
-    from ivos_bench.layouts.raw import is_raw_root
-
     root = Path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
-    if is_raw_root(root):
-        return "raw"
-    if (root / "Translation" / "Images").is_dir() or (root / "Tasks").is_dir() or any(
-            (root / f / "Images").is_dir() for f in ("Scale", "Rotation")):
-        return "release"
-    if (root / "JPEGImages").is_dir() and (root / "Annotations").is_dir():
-        return "davis"
+    for name, (detect, _) in LAYOUT_MODULES.items():
+        if detect(root):
+            return name
     raise InputUnreadable("unknown layout: expected dataset.json (IVOS raw), Translation/Images "
                           "or Tasks/ (IVOS release) or JPEGImages/ + Annotations/ (DAVIS); "
                           "use --layout to say which", file=root)
@@ -43,10 +49,5 @@ def check_layout_name(layout: str) -> str:
 
 def load_layout(root: str | Path, layout: str | None = None) -> LoadedDataset:
     """Detect (or take) the layout of ``root`` and list its sequences."""
-    from ivos_bench.layouts.davis import load_davis
-    from ivos_bench.layouts.raw import load_raw
-    from ivos_bench.layouts.release import load_release
-
     name = detect_layout(root) if layout is None else check_layout_name(layout)
-    loader = {"raw": load_raw, "release": load_release, "davis": load_davis}[name]
-    return loader(root)
+    return LAYOUT_MODULES[name][1](root)

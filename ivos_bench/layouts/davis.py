@@ -43,6 +43,11 @@ def read_imagesets(root: Path) -> dict[str, list[str]]:
     return {k: sorted(set(v)) for k, v in out.items()}
 
 
+def is_davis_root(root: Path) -> bool:
+    """True when ``root`` has DAVIS's ``JPEGImages/`` and ``Annotations/``."""
+    return (root / "JPEGImages").is_dir() and (root / "Annotations").is_dir()
+
+
 def load_davis(root: str | Path) -> LoadedDataset:
     """Read a DAVIS dataset's structure (lists folders and ImageSets only)."""
     root = Path(root)

@@ -43,6 +43,13 @@ def semantic_id_map(instances: list[str]) -> dict[int, tuple[str, str | None]]:
     return out
 
 
+def is_release_root(root: Path) -> bool:
+    """True when ``root`` has the IVOS release's ``Translation/Images``, ``Tasks/`` or a
+    ``Scale``/``Rotation`` ``Images`` folder."""
+    return (root / "Translation" / "Images").is_dir() or (root / "Tasks").is_dir() or any(
+        (root / f / "Images").is_dir() for f in ("Scale", "Rotation"))
+
+
 def load_release(root: str | Path) -> LoadedDataset:
     """Read a release dataset's structure (lists folders only)."""
     root = Path(root)

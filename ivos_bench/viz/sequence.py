@@ -18,6 +18,7 @@ import rerun as rr
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.masks import read_label_png
+from ivos_bench.png import read_header
 from ivos_bench.progress import progress_bar
 from ivos_bench.run_folder import (
     PSEUDO_IGNORED_VALUE,
@@ -135,9 +136,14 @@ def _apply_lut(lut: np.ndarray, labels: np.ndarray, where: str) -> np.ndarray:
 
 
 def _grey8_png(data: bytes) -> bool:
-    """Whether ``data`` is a PNG of 8-bit greyscale (IHDR bit depth 8, colour type 0)."""
-    return (data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
-            and len(data) > 25 and data[24] == 8 and data[25] == 0)
+    """Whether ``data`` is a PNG of 8-bit greyscale (a valid IHDR of bit depth 8, colour
+    type 0): then rerun decodes it as it is; anything else is decoded (and refused when
+    broken) by :func:`read_png`."""
+    try:
+        header = read_header(data)
+    except ValueError:
+        return False
+    return header.bit_depth == 8 and header.colour_type == 0
 
 
 def _by_name(files: dict[str, Path], frame_of: dict[str, int],

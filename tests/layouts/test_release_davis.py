@@ -86,3 +86,10 @@ def test_davis_2016_grayscale_masks_are_one_object(tmp_path: Path) -> None:
     assert list(objs.object_id) == [1] and list(objs.source_value) == [255]
     assert set(np.unique(idx.mask("cows", 0))) == {0, 1}
     assert set(idx.masks(sequence="cows").kind) == {"binary"}
+
+
+def test_every_layout_name_has_a_detector_and_a_loader() -> None:
+    from ivos_bench.layouts import LAYOUT_MODULES
+    from ivos_bench.vocab import LAYOUTS
+
+    assert tuple(LAYOUT_MODULES) == LAYOUTS
