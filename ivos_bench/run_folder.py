@@ -60,6 +60,12 @@ def unit_scores_file(ordinal: int) -> str:
     return f"{UNITS}/{ordinal}/{SCORES_PARQUET}"
 
 
+def unit_part_file(ordinal: int, part: int) -> str:
+    """The score rows of one evaluated sequence a unit finished before it was done (kept
+    so that ``--resume`` need not segment it again)."""
+    return f"{UNITS}/{ordinal}/parts/{part}.parquet"
+
+
 def staging_folder(ordinal: int) -> str:
     """Where a unit's probabilities wait for the merge of shared sequences."""
     return f"{UNITS}/{ordinal}/staging"

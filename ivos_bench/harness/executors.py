@@ -1,4 +1,8 @@
-"""Executors: where units run. All yield :class:`UnitResult` objects as units finish.
+"""Executors: where units run. All yield :class:`UnitResult` objects as units finish;
+the local ones also call ``on_part`` with each :class:`SequencePart` (an evaluated
+sequence a unit has finished) as it comes, in the client's thread and before that unit's
+result, so that an interrupted run keeps the sequences it finished (``--resume`` segments
+only the rest). Dask returns whole units (docs/runs.md).
 
 - ``InProcessExecutor``: in this process, one unit after the other (``--workers 1``);
 - ``ProcessExecutor``: a local pool of ``workers`` spawned processes;
@@ -19,11 +23,16 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from ivos_bench.errors import IvosError
-from ivos_bench.harness.worker import UnitResult, UnitTask, execute_unit
+from ivos_bench.harness.worker import SequencePart, UnitResult, UnitTask, execute_unit
 from ivos_bench.vocab import EXECUTORS
 
 #: Seconds to wait for a Dask scheduler at ``--address``.
 CONNECT_TIMEOUT_S = 20.0
+#: Seconds between looks at the parts queue while local worker processes run.
+_POLL_S = 0.05
+
+#: Receives the finished sequences of running units.
+PartSink = Callable[[SequencePart], None]
 
 
 class InProcessExecutor:
@@ -32,10 +41,10 @@ class InProcessExecutor:
     def __init__(self, idx: Any = None) -> None:
         self.idx = idx
 
-    def run(self, tasks: Sequence[UnitTask],
-            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+    def run(self, tasks: Sequence[UnitTask], on_frame: Callable[[int], None] | None = None,
+            on_part: PartSink | None = None) -> Iterator[UnitResult]:
         for task in tasks:
-            yield execute_unit(task, self.idx, on_frame)
+            yield execute_unit(task, self.idx, on_frame, on_part)
 
     def close(self) -> None:
         pass
@@ -56,27 +65,62 @@ def _mp_context() -> multiprocessing.context.BaseContext:
     return multiprocessing.get_context("spawn")
 
 
+def _execute_sending_parts(task: UnitTask, parts: Any) -> UnitResult:
+    """:func:`execute_unit` in a worker process, each finished sequence put on ``parts``
+    (a manager queue) before the unit's result returns."""
+    return execute_unit(task, on_part=parts.put)
+
+
 class ProcessExecutor:
-    """A pool of ``workers`` local processes (forkserver/spawn: safe with torch and threads)."""
+    """A pool of ``workers`` local processes (forkserver/spawn: safe with torch and
+    threads); finished sequences come back through a manager queue as they finish."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._pool: cf.ProcessPoolExecutor | None = None
+        self._manager: Any = None
 
-    def run(self, tasks: Sequence[UnitTask],
-            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+    def run(self, tasks: Sequence[UnitTask], on_frame: Callable[[int], None] | None = None,
+            on_part: PartSink | None = None) -> Iterator[UnitResult]:
         if not tasks:
             return
+        ctx = _mp_context()
         self._pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
-                                            mp_context=_mp_context())
-        futures = [self._pool.submit(execute_unit, task) for task in tasks]
-        for future in cf.as_completed(futures):
-            yield future.result()
+                                            mp_context=ctx)
+        parts: Any = None
+        if on_part is None:  # whole units only
+            pending = {self._pool.submit(execute_unit, task) for task in tasks}
+        else:
+            self._manager = ctx.Manager()
+            parts = self._manager.Queue()
+            pending = {self._pool.submit(_execute_sending_parts, task, parts) for task in tasks}
+        while pending:
+            done, pending = cf.wait(pending, timeout=_POLL_S,
+                                    return_when=cf.FIRST_COMPLETED)
+            # a unit puts its parts before it returns: hand them over before its result
+            if on_part is not None:
+                for part in _drain(parts):
+                    on_part(part)
+            for future in done:
+                yield future.result()
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+        if self._manager is not None:
+            self._manager.shutdown()
+            self._manager = None
+
+
+def _drain(parts: Any) -> Iterator[SequencePart]:
+    import queue
+
+    while True:
+        try:
+            yield parts.get_nowait()
+        except queue.Empty:
+            return
 
 
 class DaskExecutor:
@@ -104,8 +148,8 @@ class DaskExecutor:
         except OSError as exc:
             raise IvosError(f"cannot connect to the Dask scheduler at {address}: {exc}") from exc
 
-    def run(self, tasks: Sequence[UnitTask],
-            on_frame: Callable[[int], None] | None = None) -> Iterator[UnitResult]:
+    def run(self, tasks: Sequence[UnitTask], on_frame: Callable[[int], None] | None = None,
+            on_part: PartSink | None = None) -> Iterator[UnitResult]:
         from distributed import as_completed
 
         token = uuid.uuid4().hex[:8]

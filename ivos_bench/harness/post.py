@@ -97,6 +97,16 @@ class FramePost:
             self.scores.append(score_chunk(self.idx, ev, self.chunk))
             self.chunk = {}
 
+    def drain(self) -> tuple[list[tuple[str, bytes]], list[Any]]:
+        """Wait for the work handed over so far and take its files and score tables out
+        of ``files`` and ``scores`` (which are emptied)."""
+        while self.pending:
+            self.pending.popleft().result()
+        files, scores = list(self.files), list(self.scores)
+        self.files.clear()
+        self.scores.clear()
+        return files, scores
+
     def finish(self) -> None:
         """Wait for everything; re-raises the first error of a helper thread."""
         try:

@@ -1,8 +1,10 @@
 """The client side of a run: the one writer of ``RUN_DIR`` (docs/runs.md).
 
-:class:`RunState` holds run.json as a dict, accepts each :class:`UnitResult` (its files
-written atomically, its score rows kept under ``units/`` for ``--resume``), merges a
-shared sequence once every unit of it has finished, and rewrites run.json after each.
+:class:`RunState` holds run.json as a dict, accepts each :class:`SequencePart` (an
+evaluated sequence a running unit finished: its files, its score rows under ``units/``,
+listed in the unit's ``sequences_done``) and each :class:`UnitResult` (the rest of the
+unit), merges a shared sequence once every unit of it has finished, and rewrites run.json
+after each, so that ``--resume`` redoes neither a finished unit nor a finished sequence.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from typing import Any
 from ivos_bench import run_folder as rf
 from ivos_bench.atomic import AtomicWriter, write_bytes
 from ivos_bench.harness.merge import merge_sequence
-from ivos_bench.harness.worker import UnitResult
+from ivos_bench.harness.worker import PartKey, SequencePart, UnitResult
 
 
 def now_utc() -> str:
@@ -51,7 +53,8 @@ class RunState:
         self.run = run
         self.units = units
         self.coverage = coverage
-        self.parts: dict[int, Any] = {}
+        self.parts: dict[int, Any] = {}  # ordinal -> scores of a done unit
+        self.partials: dict[int, list[Any]] = {}  # ordinal -> scores of its finished sequences
         self.writer = AtomicWriter(run_dir)
 
     def public(self) -> dict[str, Any]:
@@ -67,7 +70,8 @@ class RunState:
             "done": sum(e["status"] == "done" for e in entries),
             "failed": sum(e["status"] == "failed" for e in entries),
             "pending": sum(e["status"] == "pending" for e in entries),
-            "frames_scored": int(sum(len(p) for p in self.parts.values())),
+            "frames_scored": int(sum(len(p) for p in self.parts.values())
+                                 + sum(len(p) for ps in self.partials.values() for p in ps)),
             "wall_s": round(self.run.get("_wall", 0.0), 3)}
         self.run["failures"] = [
             {"unit": e["id"], "sequence_id": (e["error"] or {}).get("sequence_id"),
@@ -88,17 +92,44 @@ class RunState:
         return {"units": ords, "status": status, "frames": frames}
 
     def load_parts(self) -> None:
-        """Read the score rows of the units done before a resume; a unit whose rows are
-        lost is pending again."""
+        """Read the score rows of the units, and of the sequences of unfinished units,
+        done before a resume; a unit (or sequence) whose rows are lost is redone."""
         import pandas as pd
 
         for e in self.run["units"]:
+            ordinal = e["ordinal"]
             if e["status"] == "done":
-                path = self.dir / rf.unit_scores_file(e["ordinal"])
-                if not path.is_file():
-                    e["status"] = "pending"  # bookkeeping lost: run it again
+                path = self.dir / rf.unit_scores_file(ordinal)
+                if path.is_file():
+                    self.parts[ordinal] = pd.read_parquet(path)
                     continue
-                self.parts[e["ordinal"]] = pd.read_parquet(path)
+                e["status"] = "pending"  # bookkeeping lost: run it again
+                e["sequences_done"] = []
+            kept = []
+            for done in e.get("sequences_done") or []:
+                path = self.dir / rf.unit_part_file(ordinal, int(done["part"]))
+                if path.is_file():
+                    self.partials.setdefault(ordinal, []).append(pd.read_parquet(path))
+                    kept.append(done)
+            e["sequences_done"] = kept
+
+    def done_sequences(self, ordinal: int) -> frozenset[PartKey]:
+        """The evaluated sequences of unit ``ordinal`` finished before it was done."""
+        return frozenset((d["object"], d["sequence_id"])
+                         for d in self.run["units"][ordinal].get("sequences_done") or [])
+
+    def accept_part(self, part: SequencePart) -> None:
+        """Record one finished sequence of a running unit: its files and score rows."""
+        entry = self.run["units"][part.ordinal]
+        for rel, data in part.files:
+            self.writer.write(rel, data)
+        rows = scores_frame(part.scores)
+        done = entry.setdefault("sequences_done", [])
+        number = len(done)
+        write_bytes(self.dir / rf.unit_part_file(part.ordinal, number), parquet_bytes(rows))
+        self.partials.setdefault(part.ordinal, []).append(rows)
+        done.append({"object": part.key[0], "sequence_id": part.key[1], "part": number})
+        self.save()
 
     def accept(self, result: UnitResult) -> None:
         """Record one finished unit: its files and score rows (when done), the merges it
@@ -109,10 +140,10 @@ class RunState:
         if result.status == "done":
             for rel, data in result.files:
                 self.writer.write(rel, data)
-            part = scores_frame(result.scores)
-            write_bytes(self.dir / rf.unit_scores_file(result.ordinal), parquet_bytes(part))
-            self.parts[result.ordinal] = part
-        else:
+            rows = scores_frame([*self.partials.pop(result.ordinal, []), *result.scores])
+            write_bytes(self.dir / rf.unit_scores_file(result.ordinal), parquet_bytes(rows))
+            self.parts[result.ordinal] = rows
+        else:  # its finished sequences stay (files, rows, sequences_done) for --resume
             self.parts.pop(result.ordinal, None)
         for ev in self.units[result.ordinal].evaluations:
             self.maybe_merge(ev.sequence_id)

@@ -197,7 +197,7 @@ def _unit_entry(ordinal: int, uid: str, unit: Any, seed: int) -> dict[str, Any]:
                              "object_ids": sorted(int(o) for o in e.object_ids),
                              "frames": len(e.frame_indices)} for e in unit.evaluations],
             "status": "pending", "error": None, "worker": None, "timings": None,
-            "peak_rss_mib": None}
+            "peak_rss_mib": None, "sequences_done": []}
 
 
 def _new_record(request: _Request, idx: Any, index: Path, sel: Selection, seed: int,
@@ -271,12 +271,15 @@ def _check_resumable(old: Mapping[str, Any], new: Mapping[str, Any], run_dir: Pa
 
 
 def _carry_over(old: Mapping[str, Any], new: dict[str, Any]) -> None:
-    """Take the finished units, the creation time, the wall time so far and the save
-    options of the run being resumed."""
+    """Take the finished units and the finished sequences of the others, the creation
+    time, the wall time so far and the save options of the run being resumed."""
     for entry, prev in zip(new["units"], old["units"], strict=True):
         if prev.get("status") == "done":
             entry.update({k: prev.get(k) for k in ("status", "worker", "timings",
                                                    "peak_rss_mib")})
+        entry["sequences_done"] = [d for d in prev.get("sequences_done") or []
+                                   if isinstance(d, dict) and {"object", "sequence_id",
+                                                               "part"} <= set(d)]
     new["created_utc"] = old.get("created_utc", new["created_utc"])
     new["_wall"] = float((old.get("summary") or {}).get("wall_s") or 0.0)
     for key in ("save_probabilities", "save_pseudo_labels"):
@@ -297,7 +300,8 @@ def _tasks(state: RunState, request: _Request, uids: list[str], task_index: str,
                      source_text=request.resolved.source_text if executor == "dask" else None,
                      merge_sequences=merge,
                      save_probabilities=run["options"]["save_probabilities"],
-                     save_pseudo_labels=run["options"]["save_pseudo_labels"])
+                     save_pseudo_labels=run["options"]["save_pseudo_labels"],
+                     done=state.done_sequences(i))
             for i, e in enumerate(run["units"]) if e["status"] != "done"]
 
 
@@ -309,7 +313,8 @@ def _dispatch(state: RunState, tasks: list[UnitTask], executor_obj: Any, uids: l
     bar = RunProgress(total_frames, len(tasks), progress, log)
     run = state.run
     try:
-        for result in executor_obj.run(tasks, bar.frames if live else None):
+        for result in executor_obj.run(tasks, bar.frames if live else None,
+                                       state.accept_part):
             state.accept(result)
             bar.unit(uids[result.ordinal], result, live)
         _finalise(state)

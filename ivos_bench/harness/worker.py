@@ -37,10 +37,16 @@ from ivos_bench.harness.post import FramePost
 from ivos_bench.png import encode_grey_png
 from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
 
+#: A finished evaluated sequence of a unit: (the object it was taught, None for the whole
+#: unit; the sequence id). ``UnitTask.done`` lists those a resumed unit skips.
+PartKey = tuple[int | None, str]
+
 
 @dataclass(frozen=True)
 class UnitTask:
-    """Everything a worker needs to run one unit (picklable)."""
+    """Everything a worker needs to run one unit (picklable). ``done``: evaluated
+    sequences finished before an interruption, not segmented again (the unit is still
+    taught, deterministically from its seed)."""
 
     ordinal: int
     unit_id: str
@@ -54,6 +60,18 @@ class UnitTask:
     merge_sequences: frozenset[str] = frozenset()
     save_probabilities: bool = False
     save_pseudo_labels: bool = False
+    done: frozenset[PartKey] = frozenset()
+
+
+@dataclass
+class SequencePart:
+    """One evaluated sequence of a unit, finished while the unit goes on: its files
+    (RUN_DIR-relative) and score tables, sent so that an interrupted unit keeps it."""
+
+    ordinal: int
+    key: PartKey
+    files: list[tuple[str, bytes]]
+    scores: list[Any]
 
 
 @dataclass
@@ -128,9 +146,12 @@ def _object_mask(idx: Any, sequence_id: str, frame_index: int, instance: str | N
 
 
 def execute_unit(task: UnitTask, idx: Any = None,
-                 on_frame: Callable[[int], None] | None = None) -> UnitResult:
+                 on_frame: Callable[[int], None] | None = None,
+                 on_part: Callable[[SequencePart], None] | None = None) -> UnitResult:
     """Run ``task``; ``idx`` (an open index) saves opening ``task.index_path``;
-    ``on_frame(n)`` is called as frames are scored (progress)."""
+    ``on_frame(n)`` is called as frames are scored (progress). With ``on_part``, each
+    evaluated sequence is handed over as a :class:`SequencePart` as soon as it is done
+    (and is then not in the result); without it everything is in the result."""
     t_start = time.perf_counter()
     result = UnitResult(task.ordinal, "done", worker=f"{socket.gethostname()}:{os.getpid()}")
     state = _UnitState({"sequence_id": task.unit.teach_sequence_id, "frame_index": None})
@@ -143,7 +164,7 @@ def execute_unit(task: UnitTask, idx: Any = None,
         post = FramePost(idx, task.ordinal, task.save_probabilities, result.files,
                          result.scores, on_frame)
         for obj in taught_objects(task.unit):
-            _teach_and_segment(task, idx, obj, post, reader, state, result)
+            _teach_and_segment(task, idx, obj, post, reader, state, result, on_part)
         post.finish()
     except Exception as exc:
         result.status = "failed"
@@ -179,10 +200,11 @@ def _timings(state: _UnitState, wall: float) -> dict[str, float]:
 
 
 def _teach_and_segment(task: UnitTask, idx: Any, obj: int | None, post: FramePost,
-                       reader: ThreadPoolExecutor, state: _UnitState,
-                       result: UnitResult) -> None:
+                       reader: ThreadPoolExecutor, state: _UnitState, result: UnitResult,
+                       on_part: Callable[[SequencePart], None] | None) -> None:
     """One fresh segmenter: teach it the unit (or its object ``obj``), segment every
-    evaluation (of ``obj``), hand the outputs to ``post``."""
+    evaluation (of ``obj``) not done yet, hand the outputs to ``post`` (and each finished
+    sequence to ``on_part``)."""
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config
 
@@ -230,10 +252,15 @@ def _teach_and_segment(task: UnitTask, idx: Any, obj: int | None, post: FramePos
             folder = task.unit_id if obj is None else f"{task.unit_id}/{obj}"
             result.files += _pseudo_label_files(seg, idx, folder, teach_seq, teach_frames)
         for ev in evaluations:
+            if (obj, ev.sequence_id) in task.done:
+                continue
             if obj is not None:
                 ev = dataclasses.replace(ev, object_ids=(obj,))
             _segment_evaluation(task, idx, seg, ev, teach_seq, teach_frames, post, reader,
                                 state)
+            if on_part is not None:
+                files, scores = post.drain()
+                on_part(SequencePart(task.ordinal, (obj, ev.sequence_id), files, scores))
     finally:
         shutil.rmtree(work_dir, ignore_errors=True)
 

@@ -183,3 +183,38 @@ class BadPseudo(Segmenter):
 
     def segment(self, frame: np.ndarray) -> np.ndarray:
         return np.zeros(frame.shape[:2], bool)
+
+
+class StopsInSecondSequence(Segmenter):
+    """A mask from the frame's colours (deterministic); logs each segmented frame's
+    sequence to ``$IVOS_TEST_SEGMENT_LOG``. While the file ``$IVOS_TEST_STOP_FLAG`` exists,
+    the first frame of the second sequence a unit segments removes it and stops the run:
+    Ctrl-C (``KeyboardInterrupt``) or, with ``IVOS_TEST_STOP_HOW=exit``, a killed worker
+    process."""
+
+    name = "stops-in-second-sequence"
+
+    def teach(self, frames, masks=None, info=None):  # type: ignore[no-untyped-def]
+        self.begun = 0
+
+    def begin_sequence(self, sequence_id: str, frame_indices: list[int]) -> None:
+        self.sequence_id = sequence_id
+        self.begun += 1
+        self.first = True
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        import os
+        from pathlib import Path
+
+        log = os.environ.get("IVOS_TEST_SEGMENT_LOG")
+        if log:
+            with open(log, "a", encoding="utf-8") as fh:
+                fh.write(self.sequence_id + "\n")
+        flag = Path(os.environ.get("IVOS_TEST_STOP_FLAG", "/nonexistent"))
+        if self.begun == 2 and self.first and flag.exists():
+            flag.unlink()
+            if os.environ.get("IVOS_TEST_STOP_HOW") == "exit":
+                os._exit(3)
+            raise KeyboardInterrupt
+        self.first = False
+        return frame[..., 0] > frame[..., 1]
