@@ -262,7 +262,7 @@ def _shape_key(r: Region) -> tuple[Any, ...]:
 
 def _issues_to_problems(rep: Report, path: Path, issues: Iterable[ReadIssue]) -> None:
     for i in issues:
-        code = "not-finite" if "not finite" in i.message else "malformed"
+        code = i.code or ("not-finite" if "not finite" in i.message else "malformed")
         rep.add(i.severity, code, i.message, path, i.frame, i.region, i.line, i.column)
 
 

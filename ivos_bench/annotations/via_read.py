@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ivos_bench.annotations import schema as sch
+from ivos_bench.annotations.json_keys import DuplicateKey, loads_checked
 from ivos_bench.annotations.model import (
     VIA3_SHAPE_IDS,
     Region,
@@ -51,6 +52,7 @@ class ReadIssue:
     region: int | None = None
     line: int | None = None
     column: int | None = None
+    code: str | None = None
 
 
 class _Skip(Exception):
@@ -58,22 +60,36 @@ class _Skip(Exception):
 
 
 class _Ctx:
-    def __init__(self, path: str, issues: list[ReadIssue] | None) -> None:
+    def __init__(self, path: str, issues: list[ReadIssue] | None,
+                 warnings: list[ReadIssue] | None = None) -> None:
         self.path = path
         self.issues = issues
+        # strict mode: errors raise, warnings go here (None: dropped)
+        self.warnings = issues if issues is not None else warnings
 
     def error(self, message: str, frame: str | None = None, region: int | None = None,
-              line: int | None = None) -> _Skip:
+              line: int | None = None, column: int | None = None,
+              code: str | None = None) -> _Skip:
         """Raise (strict) or record and return a _Skip for the caller to raise."""
         if self.issues is None:
-            raise IvosError(message, file=self.path, frame=frame, region=region, line=line)
-        self.issues.append(ReadIssue(message, "error", frame, region, line))
+            raise IvosError(message, file=self.path, frame=frame, region=region, line=line,
+                            column=column)
+        self.issues.append(ReadIssue(message, "error", frame, region, line, column, code))
         return _Skip()
 
     def warn(self, message: str, frame: str | None = None, region: int | None = None,
-             line: int | None = None) -> None:
-        if self.issues is not None:
-            self.issues.append(ReadIssue(message, "warning", frame, region, line))
+             line: int | None = None, code: str | None = None) -> None:
+        if self.warnings is not None:
+            self.warnings.append(ReadIssue(message, "warning", frame, region, line, None, code))
+
+    def duplicates(self, found: list[DuplicateKey], line: int | None = None) -> None:
+        """Report duplicate JSON keys: ``line`` given (a CSV cell), at that line; else at
+        the later copy's line and column. Strict: raises for the first."""
+        for d in found:
+            if line is None:
+                self.error(d.describe(), line=d.line, column=d.column, code="duplicate-key")
+            else:
+                self.error(d.describe(lines=False), line=line, code="duplicate-key")
 
 
 # ---------------------------------------------------------------- numbers and shapes
@@ -270,7 +286,7 @@ def _attrs(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | No
         return {}
     if not isinstance(value, dict):
         raise ctx.error(f"{what} must be an object", frame, region, line)
-    return {str(k): v for k, v in value.items()}
+    return dict(value)  # parsed JSON: the keys are strings
 
 
 def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None) -> int | None:
@@ -447,15 +463,19 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
 
 def _csv_json(ctx: _Ctx, cell: str, what: str, frame: str | None, region: int | None,
               line: int) -> Any:
+    if not cell.strip():
+        return {}
     try:
-        return json.loads(cell) if cell.strip() else {}
+        value, dups = loads_checked(cell)
     except ValueError as exc:
         raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+    ctx.duplicates(dups, line)
+    return value
 
 
 def _read_csv(ctx: _Ctx, text: str, fps: float | None) -> ViaProject:
     lines = text.splitlines()
-    comments: list[str] = []
+    comments: list[tuple[int, str]] = []  # (1-based line, text)
     header_at = None
     kind = None
     for i, ln in enumerate(lines):
@@ -473,7 +493,7 @@ def _read_csv(ctx: _Ctx, text: str, fps: float | None) -> ViaProject:
             header_at, kind = i, 3
             break
         if s.startswith("#"):
-            comments.append(s)
+            comments.append((i + 1, s))
             continue
         break
     if header_at is None or kind is None:
@@ -530,17 +550,19 @@ def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> Via
     return ViaProject(version, "csv", list(files.values()), regions, [], {}, ctx.path)
 
 
-def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[str],
+def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[tuple[int, str]],
           fps: float | None) -> ViaProject:
     table: dict[str, Any] = {}
-    for c in comments:
+    for at, c in comments:
         body = c.lstrip("#").strip()
         if body.upper().startswith("ATTRIBUTE"):
             try:
-                parsed = json.loads(body.split("=", 1)[1])
+                parsed, dups = loads_checked(body.split("=", 1)[1])
             except (ValueError, IndexError):
-                ctx.warn("the '# ATTRIBUTE =' comment is not valid JSON; attribute ids kept")
+                ctx.warn("the '# ATTRIBUTE =' comment is not valid JSON; attribute ids kept",
+                         line=at)
                 continue
+            ctx.duplicates(dups, at)
             if isinstance(parsed, dict):
                 # VIA 3.0.x writes the full table; some versions write "# ATTRIBUTES =
                 # {id: name}" only (no options: option ids are then kept as they are)
@@ -619,7 +641,7 @@ def parse_via(path: str | Path, fps: float | None = None,
         raise InputUnreadable("empty file, not a VIA file", file=path)
     if stripped[0] in "{[":
         try:
-            data = json.loads(text)
+            data, dups = loads_checked(text)
         except RecursionError:
             raise InputUnreadable("JSON nested too deeply", file=path) from None
         except json.JSONDecodeError as exc:
@@ -627,6 +649,7 @@ def parse_via(path: str | Path, fps: float | None = None,
                                   column=exc.colno) from None
         if not isinstance(data, dict):
             raise InputUnreadable("not a VIA file: the JSON is not an object", file=path)
+        ctx.duplicates(dups)
         kind = _json_kind(data)
         try:
             if kind == "via2-project":
