@@ -8,6 +8,8 @@ right and y down, with pixel (row r, column c) covering [c, c+1) x [r, r+1)
 from __future__ import annotations
 
 import enum
+import re
+import urllib.parse
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -139,3 +141,20 @@ class ViaProject:
     def regions_of(self, file: str) -> list[Region]:
         """Regions of one file, in file order."""
         return [r for r in self.regions if r.file == file]
+
+
+_URL_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*://")
+
+
+def is_url(name: str) -> bool:
+    """Whether a VIA file name is a URL (``http://...``, ``file:///...``)."""
+    return _URL_SCHEME.match(name) is not None
+
+
+def base_name(name: str) -> str:
+    """The frame file name a VIA file name stands for: its last path component, with ``/``
+    or ``\\`` separators; for a URL (``https://host/a/000001.jpg?x=1``,
+    ``file:///data/my%20frame.jpg``) the last component of the URL path, percent-decoded.
+    A name without a usable last component is returned as it is."""
+    path = urllib.parse.unquote(urllib.parse.urlsplit(name).path) if is_url(name) else name
+    return re.split(r"[/\\]", path)[-1] or name

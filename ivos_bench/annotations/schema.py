@@ -9,9 +9,12 @@ map onto, so writers can emit either dialect and readers can turn VIA 3 ids into
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
+
+from ivos_bench.errors import IvosError
 
 #: The 12 IVOS object categories.
 CATEGORIES = ("apple", "banana", "bottle", "bowl", "cereal", "coffee", "jar", "medicine",
@@ -27,6 +30,70 @@ VIA3_ANCHORS = {"file": "FILE1_Z0_XY0", "region": "FILE1_Z0_XY1", "segment": "FI
 VIA3_VIDEO_REGION_ANCHOR = "FILE1_Z1_XY1"
 
 OPTION_TYPES = ("checkbox", "radio", "dropdown", "image")
+
+
+def parse_attribute_map(spec: str | Mapping[str, Any] | None, *, what: str = "--attribute-map",
+                        file: str | Path | None = None) -> dict[str, str]:
+    """An attribute map, IVOS field -> the VIA region attribute it is read from, from the
+    CLI form ``"category=class,instance=object_id,role=kind"`` or a dataset.json object
+    ``{"category": "class", ...}``; None or empty: ``{}`` (every field its own name).
+
+    Fields are :data:`IVOS_FIELDS`; each may be given once, attribute names must be
+    non-empty and no two fields may read the same attribute. Anything else raises
+    :class:`IvosError` naming ``what`` (and ``file``) and the bad entry."""
+    def bad(message: str) -> IvosError:
+        return IvosError(f"{what}: {message}", file=file)
+
+    pairs: list[tuple[str, Any]] = []
+    if spec is None:
+        return {}
+    if isinstance(spec, str):
+        for entry in (e.strip() for e in spec.split(",")):
+            if not entry:
+                continue
+            if "=" not in entry:
+                raise bad(f"entry {entry!r} must be FIELD=ATTRIBUTE (e.g. category=class)")
+            k, v = entry.split("=", 1)
+            pairs.append((k.strip(), v.strip()))
+    elif isinstance(spec, Mapping):
+        pairs = [(str(k), v) for k, v in spec.items()]
+    else:
+        raise bad(f"must be an object {{field: attribute}}, not {type(spec).__name__}")
+    out: dict[str, str] = {}
+    for k, v in pairs:
+        if k not in IVOS_FIELDS:
+            raise bad(f"unknown IVOS field {k!r} (one of {', '.join(IVOS_FIELDS)})")
+        if not isinstance(v, str) or not v.strip():
+            raise bad(f"field {k!r} needs a non-empty attribute name, not {v!r}")
+        if k in out:
+            raise bad(f"field {k!r} is given twice")
+        out[k] = v.strip()
+    return check_attribute_map(out, what=what, file=file)
+
+
+def check_attribute_map(amap: dict[str, str], *, what: str = "--attribute-map",
+                        file: str | Path | None = None) -> dict[str, str]:
+    """``amap`` itself when no two IVOS fields read the same attribute; else IvosError."""
+    names = field_names(amap)
+    for i, n in enumerate(names):
+        if n in names[:i]:
+            a, b = IVOS_FIELDS[names.index(n)], IVOS_FIELDS[i]
+            raise IvosError(f"{what}: fields {a!r} and {b!r} would both read attribute {n!r}",
+                            file=file)
+    return amap
+
+
+def merge_attribute_maps(base: Mapping[str, str], override: Mapping[str, str]) -> dict[str, str]:
+    """``base`` (dataset.json) with ``override`` (the command line) winning field by field;
+    checked again (:func:`check_attribute_map`)."""
+    return check_attribute_map({**base, **override})
+
+
+def field_names(amap: Mapping[str, str] | None) -> tuple[str, str, str]:
+    """The attribute names (category, instance, role) are read from under ``amap``."""
+    m = amap or {}
+    cat, inst, role = (m.get(f, f) for f in IVOS_FIELDS)
+    return cat, inst, role
 
 
 @dataclass(frozen=True)

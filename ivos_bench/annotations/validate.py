@@ -20,12 +20,14 @@ from typing import Any
 import numpy as np
 
 from ivos_bench.annotations.geometry import circle_through
-from ivos_bench.annotations.model import ROLES, Region, ShapeKind, ViaProject
-from ivos_bench.annotations.schema import CATEGORIES
+from ivos_bench.annotations.model import ROLES, Region, ShapeKind, ViaProject, base_name
+from ivos_bench.annotations.schema import CATEGORIES, IVOS_FIELDS, defs_from_schema, field_names
 from ivos_bench.annotations.via_read import ReadIssue, parse_via
 from ivos_bench.errors import InputUnreadable, IvosError
 
 _INSTANCE_RE = re.compile(r"^([a-z_]+?)(\d+)$")
+#: ``schema`` values of :func:`check_via_file`: when the IVOS attribute checks run.
+SCHEMA_MODES = ("auto", "ivos", "none")
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,7 @@ def _segments_intersect(p: np.ndarray) -> tuple[str, int, int] | None:
 
 
 def _check_region(rep: Report, file: str, frame: str, r: Region,
-                  size: tuple[int, int] | None) -> None:
+                  size: tuple[int, int] | None, fields: tuple[str, str, str] | None) -> None:
     k, p = r.shape.kind, r.shape.params
     pts = r.shape.points
 
@@ -199,7 +201,8 @@ def _check_region(rep: Report, file: str, frame: str, r: Region,
         if xs[0] < 0 or ys[0] < 0 or xs[1] > w or ys[1] > h:
             warn("outside-image", f"{k.value} reaches outside the {w}x{h} image "
                  f"(x {xs[0]:g}..{xs[1]:g}, y {ys[0]:g}..{ys[1]:g})")
-    _check_fields(rep, file, frame, r)
+    if fields is not None:
+        _check_fields(rep, file, frame, r, fields)
 
 
 def _extent(r: Region) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -220,7 +223,13 @@ def _extent(r: Region) -> tuple[tuple[float, float], tuple[float, float]]:
         (float(pts[:, 1].min()), float(pts[:, 1].max()))
 
 
-def _check_fields(rep: Report, file: str, frame: str, r: Region) -> None:
+def _check_fields(rep: Report, file: str, frame: str, r: Region,
+                  fields: tuple[str, str, str]) -> None:
+    """The IVOS attribute checks; ``fields``: the attribute names category, instance and
+    role are read from (named in the messages where they differ)."""
+    cat, inst, role = (f"'{n}'" if n == f else f"'{n}' (IVOS {f})"
+                       for n, f in zip(fields, IVOS_FIELDS, strict=True))
+
     def err(code: str, msg: str) -> None:
         rep.add("error", code, msg, file, frame, r.index)
 
@@ -228,13 +237,13 @@ def _check_fields(rep: Report, file: str, frame: str, r: Region) -> None:
         rep.add("warning", code, msg, file, frame, r.index)
 
     if r.role is None:
-        err("missing-role", "region has no 'role' attribute (object, human or distractor)")
+        err("missing-role", f"region has no {role} attribute (object, human or distractor)")
     elif r.role not in ROLES:
         err("unknown-role", f"unknown role {r.role!r} (object, human or distractor)")
     if r.role == "human":
         return
     if r.category is None:
-        err("missing-category", "region has no 'category' attribute")
+        err("missing-category", f"region has no {cat} attribute")
     elif r.category not in CATEGORIES:
         if re.fullmatch(r"[a-z_]+", r.category):
             warn("unknown-category", f"category {r.category!r} is not one of the 12 IVOS "
@@ -242,7 +251,7 @@ def _check_fields(rep: Report, file: str, frame: str, r: Region) -> None:
         else:
             err("unknown-category", f"category {r.category!r} is not a lower-case name")
     if r.instance is None:
-        err("missing-instance", "region has no 'instance' attribute")
+        err("missing-instance", f"region has no {inst} attribute")
     else:
         m = _INSTANCE_RE.match(r.instance)
         if m is None:
@@ -266,10 +275,11 @@ def _issues_to_problems(rep: Report, path: Path, issues: Iterable[ReadIssue]) ->
         rep.add(i.severity, code, i.message, path, i.frame, i.region, i.line, i.column)
 
 
-def _read(rep: Report, path: Path, fps: float | None) -> ViaProject | None:
+def _read(rep: Report, path: Path, fps: float | None,
+          attribute_map: dict[str, str] | None) -> ViaProject | None:
     issues: list[ReadIssue] = []
     try:
-        project = parse_via(path, fps, issues)
+        project = parse_via(path, fps, issues, attribute_map=attribute_map)
     except InputUnreadable as exc:
         rep.add_error(exc, "unreadable", path)
         return None
@@ -288,13 +298,14 @@ def _frame_name(r: Region, frames: list[str] | None) -> str:
     if r.time is not None:
         return f"{r.file}@{r.time:g}s"
     if frames is not None:  # a VIA file name may carry a folder: match the base name
-        return r.file.replace("\\", "/").rsplit("/", 1)[-1]
+        return base_name(r.file)
     return r.file
 
 
 def _check_project(rep: Report, path: Path, project: ViaProject,
                    frames: list[str] | None, sizes: dict[str, tuple[int, int]] | None,
-                   default_size: tuple[int, int] | None) -> None:
+                   default_size: tuple[int, int] | None,
+                   fields: tuple[str, str, str] | None) -> None:
     """Region checks, duplicates, frames not on disk and annotated-frame gaps."""
     seen: dict[tuple[Any, ...], int] = {}
     on_disk = set(frames) if frames is not None else None
@@ -323,7 +334,7 @@ def _check_project(rep: Report, path: Path, project: ViaProject,
                     continue
                 annotated.add(index_of[frame])
         size = sizes.get(frame) if sizes is not None else None
-        _check_region(rep, str(path), frame, r, size or default_size)
+        _check_region(rep, str(path), frame, r, size or default_size, fields)
         key = (frame, r.time, *_shape_key(r))
         if key in seen:
             rep.add("error", "duplicate-region", f"duplicate of region {seen[key]} "
@@ -333,7 +344,7 @@ def _check_project(rep: Report, path: Path, project: ViaProject,
     if frames is not None and on_disk is not None:
         with_regions = {r.file for r in project.regions}
         for f in project.files:
-            base = f.name.replace("\\", "/").rsplit("/", 1)[-1]
+            base = base_name(f.name)
             if base not in on_disk and not f.is_video and f.name not in missing \
                     and f.name not in with_regions:
                 rep.add("warning", "frame-not-on-disk", "file entry for a frame that is not in "
@@ -368,25 +379,48 @@ def _check_instances(rep: Report, path: Path, project: ViaProject, frames: list[
                     _frame_name(r, frames), r.index)
 
 
+def uses_ivos_schema(project: ViaProject, fields: tuple[str, str, str] = IVOS_FIELDS) -> bool:
+    """Whether ``project`` uses the IVOS attribute schema: its attribute definitions
+    (VIA 2 ``_via_attributes``, VIA 3 ``attribute`` table) declare, or any region carries,
+    one of the attributes ``fields`` (category, instance, role, or what an attribute map
+    names instead)."""
+    names = set(fields)
+    if any(d.anchor == "region" and d.name in names
+           for d in defs_from_schema(project.attribute_schema)):
+        return True
+    return any(not names.isdisjoint(r.attributes) for r in project.regions)
+
+
 def check_via_file(path: Path, *, frames: list[str] | None = None,
                    sizes: dict[str, tuple[int, int]] | None = None,
-                   session: SessionInfo | None = None) -> list[Problem]:
+                   session: SessionInfo | None = None, schema: str = "auto",
+                   attribute_map: dict[str, str] | None = None) -> list[Problem]:
     """Every problem in the VIA file ``path``; problems are returned, never raised.
 
     ``frames``: the file names of its frames folder sorted by name (frame index =
     position); with them, annotations for frames not on disk and annotated-frame gaps are
     found too. ``sizes``: frame name -> (width, height) for the outside-image check.
     ``session``: also check against ``session.json`` (its fps reads VIA 3 video times).
+    ``schema`` (:data:`SCHEMA_MODES`): the IVOS attribute checks (role, category,
+    instance, instance-mismatch) run for ``ivos``, never for ``none``, and for ``auto``
+    where :func:`uses_ivos_schema`; the generic checks always run. ``attribute_map``: IVOS
+    field -> the attribute it is read from (:func:`ivos_bench.annotations.schema.
+    parse_attribute_map`).
     """
+    if schema not in SCHEMA_MODES:
+        raise ValueError(f"schema must be one of {SCHEMA_MODES}, not {schema!r}")
     rep = Report()
     fps = session.fps if session is not None else None
-    project = _read(rep, path, fps)
+    project = _read(rep, path, fps, attribute_map)
     if project is None:
         return rep.problems
+    names = field_names(attribute_map)
+    ivos = schema == "ivos" or (schema == "auto" and uses_ivos_schema(project, names))
+    fields = names if ivos else None
     if session is not None and not fps and any(r.time is not None for r in project.regions):
         rep.add("error", "video-without-fps", "VIA 3 video times need the session's fps", path)
     _check_project(rep, path, project, frames, sizes,
-                   session.size if session is not None else None)
-    if session is not None and session.instance is not None:
+                   session.size if session is not None else None, fields)
+    if ivos and session is not None and session.instance is not None:
         _check_instances(rep, path, project, frames, session.instance)
     return rep.problems

@@ -17,6 +17,7 @@ import io
 import json
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,8 @@ from ivos_bench.annotations.model import (
     TemporalSegment,
     ViaFile,
     ViaProject,
+    base_name,
+    is_url,
 )
 from ivos_bench.errors import InputUnreadable, IvosError
 
@@ -61,11 +64,15 @@ class _Skip(Exception):
 
 class _Ctx:
     def __init__(self, path: str, issues: list[ReadIssue] | None,
-                 warnings: list[ReadIssue] | None = None) -> None:
+                 warnings: list[ReadIssue] | None = None,
+                 attribute_map: Mapping[str, str] | None = None) -> None:
         self.path = path
         self.issues = issues
+        self.fields = sch.field_names(attribute_map)  # attributes of category/instance/role
         # strict mode: errors raise, warnings go here (None: dropped)
         self.warnings = issues if issues is not None else warnings
+        # file-level VIA quirks: message -> [first frame, region, line, count] (flush())
+        self.tallies: dict[str, list[Any]] = {}
 
     def error(self, message: str, frame: str | None = None, region: int | None = None,
               line: int | None = None, column: int | None = None,
@@ -81,6 +88,23 @@ class _Ctx:
              line: int | None = None, code: str | None = None) -> None:
         if self.warnings is not None:
             self.warnings.append(ReadIssue(message, "warning", frame, region, line, None, code))
+
+    def tally(self, message: str, frame: str | None = None, region: int | None = None,
+              line: int | None = None) -> None:
+        """A VIA quirk that may recur in every entry: one warning per VIA file, at its first
+        place, with the count (:meth:`flush`)."""
+        t = self.tallies.get(message)
+        if t is None:
+            self.tallies[message] = [frame, region, line, 1]
+        else:
+            t[3] += 1
+
+    def flush(self) -> None:
+        """Emit the tallied quirks as warnings (code ``via-quirk``)."""
+        for message, (frame, region, line, n) in self.tallies.items():
+            self.warn(f"{message} ({n} time{'' if n == 1 else 's'} in this file, the first "
+                      "here)", frame, region, line, "via-quirk")
+        self.tallies.clear()
 
     def duplicates(self, found: list[DuplicateKey], line: int | None = None) -> None:
         """Report duplicate JSON keys: ``line`` given (a CSV cell), at that line; else at
@@ -112,6 +136,8 @@ def _number(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | N
         except ValueError:
             raise ctx.error(f"{what} must be a number, got {value!r}", frame, region,
                             line) from None
+        ctx.tally("numbers written as strings (e.g. \"12\"): read as numbers", frame, region,
+                  line)
     else:
         raise ctx.error(f"{what} must be a number, got {type(value).__name__}", frame, region,
                         line)
@@ -222,6 +248,8 @@ _PARAM_KINDS = frozenset((ShapeKind.POINT, ShapeKind.RECT, ShapeKind.CIRCLE, Sha
 def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
               line: int | None = None) -> Shape:
     sid = xy[0]
+    if isinstance(sid, str) and sid.strip().isdigit():
+        sid = int(_number(ctx, sid, "VIA 3 shape id", frame, region, line))
     if isinstance(sid, bool) or not isinstance(sid, (int, float)) or sid not in VIA3_SHAPE_IDS:
         raise ctx.error(f"unknown VIA 3 shape id {sid!r}", frame, region, line)
     kind = VIA3_SHAPE_IDS[int(sid)]
@@ -274,10 +302,18 @@ def _ivos_field(value: Any) -> str | None:
     return None
 
 
+#: What an ``undefined`` value in a CSV attribute cell is read as (then taken as missing).
+_UNDEFINED = "\x00undefined\x00"
+#: JSON strings (kept) or a bare ``undefined`` (VIA 2.0.x CSV exports write these).
+_UNDEFINED_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|\bundefined\b')
+
+
 def _make_region(file: str, shape: Shape, index: int, attrs: dict[str, Any],
-                 frame: int | None = None, time: float | None = None) -> Region:
-    return Region(file, shape, index, attrs, _ivos_field(attrs.get("category")),
-                  _ivos_field(attrs.get("instance")), _ivos_field(attrs.get("role")), frame, time)
+                 frame: int | None = None, time: float | None = None,
+                 fields: tuple[str, str, str] = sch.IVOS_FIELDS) -> Region:
+    cat, inst, role = fields
+    return Region(file, shape, index, attrs, _ivos_field(attrs.get(cat)),
+                  _ivos_field(attrs.get(inst)), _ivos_field(attrs.get(role)), frame, time)
 
 
 def _attrs(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
@@ -286,10 +322,20 @@ def _attrs(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | No
         return {}
     if not isinstance(value, dict):
         raise ctx.error(f"{what} must be an object", frame, region, line)
-    return dict(value)  # parsed JSON: the keys are strings
+    out = dict(value)  # parsed JSON: the keys are strings
+    if float in map(type, out.values()) or _UNDEFINED in out.values():  # C-level scans
+        for k, v in value.items():
+            if v == _UNDEFINED or (isinstance(v, float) and not math.isfinite(v)):
+                del out[k]
+                shown = "undefined" if v == _UNDEFINED else json.dumps(v)
+                ctx.warn(f"{what}: attribute {k!r} is {shown} (a VIA export bug): taken as "
+                         "missing", frame, region, line, "via-quirk")
+    return out
 
 
-def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None) -> int | None:
+def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None,
+          text: bool = False) -> int | None:
+    """A file size (None: unknown). ``text``: a CSV cell, where every number is text."""
     if value is None or value == "":
         return None
     try:
@@ -299,7 +345,21 @@ def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None) -> int | N
     if size is None or (isinstance(value, float) and not value.is_integer()):
         ctx.warn(f"file size {value!r} is not an integer", frame, line=line)
         return None
+    if isinstance(value, str) and not text:
+        ctx.tally("file size written as a string: read as a number", frame, line=line)
+    # -1 is how VIA (and write_via) write "unknown" (e.g. an image loaded from a URL):
+    # read as unknown without a word, else every written file would warn
+    if size < -1:
+        ctx.warn(f"file size {value!r} is negative: taken as unknown", frame, line=line)
     return None if size < 0 else size
+
+
+def _file_name(ctx: _Ctx, name: str, line: int | None = None) -> str:
+    """``name`` as it is; a URL (``http://``, ``file://``) is noted once per file."""
+    if is_url(name):
+        ctx.tally("file names are URLs: the last component of the URL path (percent-decoded)"
+                  " is the frame", name, line=line)
+    return name
 
 
 # ---------------------------------------------------------------- VIA 1/2 JSON
@@ -310,7 +370,8 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
     if version is None:
         version = 2
         for e in meta.values():
-            if isinstance(e, dict) and (isinstance(e.get("regions"), dict)
+            # a non-empty {"0": ...}: VIA 2 writes [] but some tools {} for no regions
+            if isinstance(e, dict) and ((isinstance(e.get("regions"), dict) and e["regions"])
                                         or "base64_img_data" in e or "fileref" in e):
                 version = 1
                 break
@@ -326,14 +387,20 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
             if not isinstance(name, str) or not name:
                 raise ctx.error(f"entry {key!r} lacks a 'filename'", str(key))
             fattrs = _attrs(ctx, e.get("file_attributes"), "file_attributes", name, None)
+            if "fileref" in e and not isinstance(e["fileref"], str):
+                ctx.tally("'fileref' is an object (VIA 1 wrote the browser's File object): "
+                          "ignored", name)
             if name in names:
                 ctx.warn("file is listed twice; its regions are merged", name)
             else:
                 names.add(name)
-                files.append(ViaFile(name, _size(ctx, e.get("size", -1), name), fattrs))
+                files.append(ViaFile(_file_name(ctx, name), _size(ctx, e.get("size"), name),
+                                     fattrs))
         except _Skip:
             continue
         raw = e.get("regions", [])
+        if raw == {} and version == 2:
+            ctx.tally("no regions written as {} (the VIA 1 form) in a VIA 2 file", name)
         if isinstance(raw, dict):  # VIA 1: {"0": region, "1": ...}; ids are positions
             keys = list(raw)
             if all(isinstance(k, str) and k.isdigit() for k in keys):
@@ -348,11 +415,16 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
         per_file[name] = base + len(items)
         for i, r in enumerate(items):
             try:
+                if r in ({}, [], None) or (isinstance(r, dict)
+                                           and r.get("shape_attributes") in ({}, [])):
+                    ctx.warn("empty region (no shape): skipped", name, base + i,
+                             code="via-quirk")
+                    continue
                 if not isinstance(r, dict):
                     raise ctx.error("region must be an object", name, i)
                 shape = _shape_v12(ctx, r.get("shape_attributes"), version, name, i)
                 attrs = _attrs(ctx, r.get("region_attributes"), "region_attributes", name, i)
-                regions.append(_make_region(name, shape, base + i, attrs))
+                regions.append(_make_region(name, shape, base + i, attrs, fields=ctx.fields))
             except _Skip:
                 continue
     return version, files, regions
@@ -379,11 +451,11 @@ def _via3(ctx: _Ctx, d: dict[str, Any], fps: float | None) -> ViaProject:
             continue
         name = f.get("fname") if isinstance(f.get("fname"), str) and f.get("fname") else None
         if name is None and isinstance(f.get("src"), str) and f["src"]:
-            name = re.split(r"[/\\]", f["src"])[-1]
+            name = base_name(f["src"])
         if name is None:
             ctx.error(f"file {fid!r} lacks 'fname'")
             continue
-        fid_name[str(fid)] = name
+        fid_name[str(fid)] = _file_name(ctx, name)
         fid_video[str(fid)] = f.get("type") in (4, 8)
     vid_fid: dict[str, str] = {}
     for vid, v in views.items():
@@ -449,7 +521,7 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
                 video[name] = True
                 if fps:
                     frame = round(time * fps)
-            regions.append(_make_region(name, shape, idx, attrs, frame, time))
+            regions.append(_make_region(name, shape, idx, attrs, frame, time, ctx.fields))
             counts[key] = idx + 1
         except _Skip:
             counts[key] = idx + 1
@@ -462,13 +534,26 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
 
 
 def _csv_json(ctx: _Ctx, cell: str, what: str, frame: str | None, region: int | None,
-              line: int) -> Any:
+              line: int, attributes: bool = False) -> Any:
+    """A CSV cell's JSON. ``attributes``: an attribute cell, where a bare ``undefined``
+    (VIA 2.0.x) is read as :data:`_UNDEFINED` (for :func:`_attrs` to take as missing)."""
     if not cell.strip():
         return {}
     try:
         value, dups = loads_checked(cell)
     except ValueError as exc:
-        raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        if not (attributes and "undefined" in cell):
+            raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        fixed = _UNDEFINED_TOKEN.sub(lambda m: m.group() if m.group()[0] == '"'
+                                     else json.dumps(_UNDEFINED), cell)
+        try:
+            value, dups = loads_checked(fixed)
+        except ValueError:
+            raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        if value == _UNDEFINED:
+            ctx.warn(f"{what} is undefined (a VIA export bug): taken as none", frame, region,
+                     line, "via-quirk")
+            value = {}
     ctx.duplicates(dups, line)
     return value
 
@@ -532,19 +617,26 @@ def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> Via
             if not name:
                 raise ctx.error("CSV row has an empty filename", line=line)
             if name not in files:
-                fattrs = _attrs(ctx, _csv_json(ctx, row[2], "file_attributes", name, None, line),
+                fattrs = _attrs(ctx, _csv_json(ctx, row[2], "file_attributes", name, None, line,
+                                               attributes=True),
                                 "file_attributes", name, None, line)
-                files[name] = ViaFile(name, _size(ctx, row[1], name, line), fattrs)
+                files[name] = ViaFile(_file_name(ctx, name, line),
+                                      _size(ctx, row[1], name, line, text=True), fattrs)
             shape_raw = _csv_json(ctx, row[5], "region_shape_attributes", name, None, line)
             count = row[3].strip()
-            if (count in ("", "0")) and shape_raw in ({}, None):
+            if shape_raw in ({}, [], None):
+                if count not in ("", "0"):
+                    ctx.warn("empty region (no shape): skipped", name, per_file.get(name, 0),
+                             line, "via-quirk")
+                    per_file[name] = per_file.get(name, 0) + 1
                 continue
             idx = per_file.get(name, 0)
             per_file[name] = idx + 1
             shape = _shape_v12(ctx, shape_raw, version, name, idx, line)
-            attrs = _attrs(ctx, _csv_json(ctx, row[6], "region_attributes", name, idx, line),
+            attrs = _attrs(ctx, _csv_json(ctx, row[6], "region_attributes", name, idx, line,
+                                          attributes=True),
                            "region_attributes", name, idx, line)
-            regions.append(_make_region(name, shape, idx, attrs))
+            regions.append(_make_region(name, shape, idx, attrs, fields=ctx.fields))
         except _Skip:
             continue
     return ViaProject(version, "csv", list(files.values()), regions, [], {}, ctx.path)
@@ -587,7 +679,8 @@ def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[tuple[
             if not isinstance(flist, list) or not flist or not isinstance(flist[0], str) \
                     or not flist[0]:
                 raise ctx.error("file_list must be a JSON list of file names", line=line)
-            name = re.split(r"[/\\]", flist[0])[-1] or flist[0]
+            name = _file_name(ctx, base_name(flist[0]) if not is_url(flist[0]) else flist[0],
+                              line)
             z = _csv_json(ctx, row[3], "temporal_coordinates", name, None, line)
             xy = _csv_json(ctx, row[4], "spatial_coordinates", name, None, line)
             av = _csv_json(ctx, row[5], "metadata", name, None, line)
@@ -629,13 +722,24 @@ def _json_kind(d: dict[str, Any]) -> str:
 
 
 def parse_via(path: str | Path, fps: float | None = None,
-              issues: list[ReadIssue] | None = None, text: str | None = None) -> ViaProject:
+              issues: list[ReadIssue] | None = None, text: str | None = None, *,
+              warnings: list[ReadIssue] | None = None,
+              attribute_map: Mapping[str, str] | None = None) -> ViaProject:
     """Read ``path`` (or ``text``, named ``path``); see the module docstring for strict vs
-    lenient (``issues`` given) behaviour."""
+    lenient (``issues`` given) behaviour. Strict mode appends warnings (VIA quirks read as
+    documented, code ``via-quirk``) to ``warnings`` when given. ``attribute_map``: IVOS
+    field -> the region attribute it is read from (:func:`~ivos_bench.annotations.schema.
+    parse_attribute_map`; fields not in it: their own name)."""
     path = Path(path)
-    ctx = _Ctx(str(path), issues)
+    ctx = _Ctx(str(path), issues, warnings, attribute_map)
     if text is None:
         text = _decode(path)
+    project = _parse(ctx, path, text, fps)
+    ctx.flush()
+    return project
+
+
+def _parse(ctx: _Ctx, path: Path, text: str, fps: float | None) -> ViaProject:
     stripped = text.lstrip()
     if not stripped:
         raise InputUnreadable("empty file, not a VIA file", file=path)
@@ -672,12 +776,17 @@ def parse_via(path: str | Path, fps: float | None = None,
     return _read_csv(ctx, text, fps)
 
 
-def read_via(path: str | Path, fps: float | None = None) -> ViaProject:
+def read_via(path: str | Path, fps: float | None = None, *,
+             warnings: list[ReadIssue] | None = None,
+             attribute_map: Mapping[str, str] | None = None) -> ViaProject:
     """Read a VIA file of any version/format (detected from the content).
 
     ``fps`` (frames/s) turns VIA 3 video times ``z=[t]`` into ``Region.frame =
     round(t * fps)``; without it ``frame`` is None and ``time`` kept. Raises
     :class:`InputUnreadable` when the file cannot be read as VIA (JSON syntax errors with
-    line and column) and :class:`IvosError` for malformed content (file, frame, region).
+    line and column) and :class:`IvosError` for malformed content (file, frame, region;
+    a duplicate JSON key: its line and column). The VIA quirks read as they are
+    (docs/annotations.md) are appended to ``warnings`` when given. ``attribute_map``
+    names the region attributes ``Region.category/instance/role`` come from.
     """
-    return parse_via(path, fps)
+    return parse_via(path, fps, warnings=warnings, attribute_map=attribute_map)

@@ -20,20 +20,27 @@ from ivos_bench.vocab import LAYOUTS
 @click.option("--splits-file", "splits_files", multiple=True,
               type=click.Path(exists=True), help="Split file or folder to apply instead of "
               "the built-in ones for the layout (repeatable).")
+@click.option("--attribute-map", "attribute_map", metavar="FIELD=ATTR,...", default=None,
+              help="Read the IVOS fields from other region attributes, e.g. "
+              "category=class,instance=object_id,role=kind (wins over dataset.json's "
+              "attribute_map field by field).")
 def index(root: str, output: str, layout: str | None, strict: bool, force: bool,
-          splits_files: tuple[str, ...]) -> None:
+          splits_files: tuple[str, ...], attribute_map: str | None) -> None:
     """Index the dataset at ROOT (IVOS raw, IVOS release or DAVIS) into INDEX.
 
     Writes meta/info.json and the Parquet tables of docs/index-schema.md. Warnings go
     to stderr; re-indexing an unchanged dataset gives byte-identical files.
     """
+    from ivos_bench.annotations.schema import parse_attribute_map
     from ivos_bench.index.build import build_index
     from ivos_bench.index.splits import load_split_paths
 
+    amap = parse_attribute_map(attribute_map)
     sets = load_split_paths(splits_files) if splits_files else None
     start = time.perf_counter()
     info = build_index(root, output, layout=layout, strict=strict, force=force,
-                       split_sets=sets, warn=lambda m: click.echo(f"warning: {m}", err=True))
+                       split_sets=sets, warn=lambda m: click.echo(f"warning: {m}", err=True),
+                       attribute_map=amap)
     took = time.perf_counter() - start
     c = info.counts
     click.echo(f"{output}: {info.layout} dataset {info.name!r}: {c['sequences']} sequences, "

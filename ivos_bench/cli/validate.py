@@ -15,7 +15,16 @@ import click
 @click.option("--strict", is_flag=True, help="Exit 1 on warnings too, not only on errors.")
 @click.option("--max-lines", type=int, default=200, show_default=True,
               help="Print at most this many problems (0: all); the summary counts them all.")
-def validate(path: str, as_json: bool, strict: bool, max_lines: int) -> None:
+@click.option("--schema", type=click.Choice(("auto", "ivos", "none")), default="auto",
+              show_default=True, help="IVOS attribute checks (role, category, instance): "
+              "auto runs them on files that declare or use those attributes; ivos always; "
+              "none never. The generic checks always run.")
+@click.option("--attribute-map", "attribute_map", metavar="FIELD=ATTR,...", default=None,
+              help="Read the IVOS fields from other region attributes, e.g. "
+              "category=class,instance=object_id,role=kind (wins over dataset.json's "
+              "attribute_map field by field).")
+def validate(path: str, as_json: bool, strict: bool, max_lines: int, schema: str,
+             attribute_map: str | None) -> None:
     """Check a VIA file, a frames folder with its VIA file, or an IVOS raw dataset root.
 
     Reports JSON/CSV syntax errors (line and column), malformed fields, degenerate or
@@ -26,9 +35,12 @@ def validate(path: str, as_json: bool, strict: bool, max_lines: int) -> None:
     Exit status: 0 no errors (warnings allowed unless --strict), 1 problems found,
     2 some input could not be read at all.
     """
+    from ivos_bench.annotations.schema import parse_attribute_map
     from ivos_bench.layouts.validate import validate_path
 
-    problems = validate_path(path, progress=not as_json and sys.stderr.isatty())
+    amap = parse_attribute_map(attribute_map)
+    problems = validate_path(path, progress=not as_json and sys.stderr.isatty(), schema=schema,
+                             attribute_map=amap)
     by_sev = Counter(p.severity for p in problems)
     by_code = Counter((p.severity, p.code) for p in problems)
     if as_json:

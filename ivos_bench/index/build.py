@@ -10,6 +10,7 @@ previous index as it was).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from ivos_bench.annotations.schema import merge_attribute_maps
 from ivos_bench.atomic import atomic_dir, write_text
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.index.fingerprint import Fingerprint
@@ -107,14 +109,18 @@ def _read_mask(path: Path) -> tuple[np.ndarray, str]:
 
 
 class _Builder:
-    def __init__(self, data: LoadedDataset, reporter: Reporter) -> None:
+    def __init__(self, data: LoadedDataset, reporter: Reporter,
+                 attribute_map: dict[str, str]) -> None:
         self.data = data
+        self.attribute_map = attribute_map
         self.root = data.root
         self.rep = reporter
         self.t = _Tables()
         self.fp = Fingerprint(data.root, data.layout)
         for f in data.meta_files:
             self.fp.file("meta", f)
+        if attribute_map:  # the regions' fields depend on it (absent: fingerprints as before)
+            self.fp.line("attribute_map", json.dumps(attribute_map, sort_keys=True))
         self.seq_rows: list[dict[str, Any]] = []
 
     def rel(self, p: Path) -> str:
@@ -149,7 +155,8 @@ class _Builder:
         mask_source = "none"
         if s.annotation_path is not None:
             if parsed is None:
-                parsed = parse_regions(str(s.annotation_path), s.fps, [p.name for p in s.frames])
+                parsed = parse_regions(str(s.annotation_path), s.fps, [p.name for p in s.frames],
+                                       self.attribute_map)
             annotated = self._regions(s, parsed)
             mask_source = "regions"
         elif s.mask_files:
@@ -290,11 +297,13 @@ class _Builder:
 PARALLEL_BYTES = 32 << 20
 
 
-def _parse_all(seqs: list[SequenceSource], workers: int | None) -> dict[str, ParsedRegions]:
+def _parse_all(seqs: list[SequenceSource], workers: int | None,
+               attribute_map: dict[str, str]) -> dict[str, ParsedRegions]:
     """Parse every VIA file, in worker processes when worth it; results keyed by sequence."""
     import os
 
-    jobs = [(s.sequence_id, (str(s.annotation_path), s.fps, [p.name for p in s.frames]))
+    jobs = [(s.sequence_id, (str(s.annotation_path), s.fps, [p.name for p in s.frames],
+                             attribute_map))
             for s in seqs if s.annotation_path is not None]
     if workers is None:
         size = sum(os.path.getsize(j[1][0]) for j in jobs)
@@ -314,7 +323,8 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
                 strict: bool = False, force: bool = False,
                 split_sets: list[SplitSet] | None = None,
                 warn: Callable[[str], None] | None = None,
-                progress: bool | None = None, workers: int | None = None) -> IndexInfo:
+                progress: bool | None = None, workers: int | None = None,
+                attribute_map: dict[str, str] | None = None) -> IndexInfo:
     """Index the dataset at ``root`` into the folder ``out``; return its info.
 
     ``layout`` overrides detection; ``strict`` turns warnings into errors; ``force``
@@ -322,15 +332,19 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
     layout; ``warn`` receives each warning line; ``progress`` shows a bar (default: when
     stderr is a terminal); ``workers`` processes parse the VIA files (default: the CPU
     count, up to 4, when the annotation files total more than 32 MB; else 1). The result
-    does not depend on ``workers``.
+    does not depend on ``workers``. ``attribute_map`` (IVOS field -> VIA region attribute,
+    :func:`ivos_bench.annotations.schema.parse_attribute_map`) names the attributes the
+    regions' category/instance/role are read from; it wins field by field over a raw
+    dataset's ``dataset.json`` ``attribute_map``.
     """
     root_p = Path(root).resolve()
     rep = Reporter(strict, warn)
     data = load_layout(root_p, layout)
     for w in data.warnings:
         rep.warn(w)
-    b = _Builder(data, rep)
-    parsed = _parse_all(data.sequences, workers)
+    amap = merge_attribute_maps(data.attribute_map, attribute_map or {})
+    b = _Builder(data, rep, amap)
+    parsed = _parse_all(data.sequences, workers, amap)
     for s in progress_bar(data.sequences, desc="index", unit="seq", show=progress):
         b.sequence(s, parsed.get(s.sequence_id))
     sets = default_split_sets(data.layout) if split_sets is None else split_sets

@@ -41,17 +41,27 @@ _params_json = json.JSONEncoder(sort_keys=True).encode
 _attrs_json = json.JSONEncoder(sort_keys=True, default=str).encode
 
 
-def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegions:
+def parse_regions(path: str, fps: float, frame_files: list[str],
+                  attribute_map: dict[str, str] | None = None) -> ParsedRegions:
     """Read the VIA file ``path`` of a sequence whose frames are ``frame_files`` (names,
-    sorted); IvosError when a region names a frame that is not on disk."""
-    from ivos_bench.annotations import read_via
+    sorted); IvosError when a region names a frame that is not on disk, or the file is
+    malformed (a duplicate JSON key included). ``attribute_map``: IVOS field -> the region
+    attribute it is read from. The reader's warnings (VIA quirks) are in ``warnings``."""
+    from ivos_bench.annotations import ReadIssue, read_via
+    from ivos_bench.annotations.model import base_name
+    from ivos_bench.annotations.schema import field_names
+    from ivos_bench.errors import Location
     from ivos_bench.index.geometry import bbox_area
 
-    project = read_via(path, fps=fps)
+    issues: list[ReadIssue] = []
+    project = read_via(path, fps=fps, warnings=issues, attribute_map=attribute_map)
+    role_name = field_names(attribute_map)[2]
     by_name = {n: i for i, n in enumerate(frame_files)}
     stems = [n.rsplit(".", 1)[0] for n in frame_files]
     by_stem = {n: i for i, n in enumerate(stems)}
     out = ParsedRegions(columns={c: [] for c in REGION_COLUMNS})
+    out.warnings.extend(f"{Location(path, i.line, i.column, i.frame, i.region)}: {i.message}"
+                        for i in issues)
     keys: dict[tuple[str | None, str], str | None] = {}
     pending: list[tuple[int, Any, tuple[str | None, str]]] = []
     missing: list[str] = []
@@ -59,7 +69,7 @@ def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegion
         if r.frame is not None:
             fi: int | None = r.frame if 0 <= r.frame < len(frame_files) else None
         else:
-            base = r.file.replace("\\", "/").rsplit("/", 1)[-1]
+            base = base_name(r.file)
             fi = by_name.get(base)
             if fi is None:
                 fi = by_stem.get(base.rsplit(".", 1)[0])
@@ -68,8 +78,8 @@ def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegion
             continue
         role = r.role
         if role is None:
-            out.warnings.append(f"{path}: frame {r.file}, region {r.index}: no role attribute; "
-                                "taken as role object")
+            out.warnings.append(f"{path}: frame {r.file}, region {r.index}: no {role_name!r} "
+                                "attribute (role); taken as role object")
             role = "object"
         elif role not in ROLE_ORDER:
             out.warnings.append(f"{path}: frame {r.file}, region {r.index}: unknown role "
@@ -106,6 +116,8 @@ def parse_regions(path: str, fps: float, frame_files: list[str]) -> ParsedRegion
     return out
 
 
-def parse_regions_job(job: tuple[str, float, list[str]]) -> ParsedRegions:
-    """:func:`parse_regions` on one ``(path, fps, frame_files)`` tuple (for pool.map)."""
+def parse_regions_job(job: tuple[str, float, list[str], dict[str, str] | None]
+                      ) -> ParsedRegions:
+    """:func:`parse_regions` on one ``(path, fps, frame_files, attribute_map)`` tuple (for
+    pool.map)."""
     return parse_regions(*job)

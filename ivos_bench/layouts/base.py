@@ -67,6 +67,9 @@ class LoadedDataset:
     warnings: list[str] = field(default_factory=list)
     meta_files: list[Path] = field(default_factory=list)
     semantic_ids: dict[int, tuple[str, str | None]] = field(default_factory=dict)
+    #: IVOS field -> the VIA region attribute it is read from (raw: dataset.json's
+    #: ``attribute_map``; empty: the IVOS names)
+    attribute_map: dict[str, str] = field(default_factory=dict)
 
 
 _TRAILING_DIGITS = re.compile(r"\d+$")

@@ -104,6 +104,16 @@ def read_dataset_meta(root: str | Path) -> dict[str, Any]:
     return data
 
 
+def dataset_attribute_map(root: Path, meta: dict[str, Any]) -> dict[str, str]:
+    """The ``"attribute_map"`` of a raw dataset's ``dataset.json`` (``meta``): IVOS field ->
+    the VIA region attribute it is read from; ``{}`` when absent. A bad one raises
+    IvosError naming ``dataset.json`` and the entry."""
+    from ivos_bench.annotations.schema import parse_attribute_map
+
+    return parse_attribute_map(meta.get("attribute_map"), what='"attribute_map"',
+                               file=root / DATASET_FILE)
+
+
 def list_frames(folder: Path) -> tuple[list[Path], list[int]]:
     """Frame files of ``folder`` sorted by name, and their byte sizes. Missing folder: empty."""
     entries: list[tuple[str, int]] = []
@@ -256,4 +266,5 @@ def load_raw(root: str | Path) -> LoadedDataset:
         warnings.append(f"{root}: no sessions found under teaching/ or tasks/")
     name = dmeta.get("name") if isinstance(dmeta.get("name"), str) else root.name
     return LoadedDataset(layout="raw", name=str(name), root=root, sequences=seqs,
-                         warnings=warnings, meta_files=[root / DATASET_FILE])
+                         warnings=warnings, meta_files=[root / DATASET_FILE],
+                         attribute_map=dataset_attribute_map(root, dmeta))

@@ -17,6 +17,7 @@ from typing import Any
 
 from PIL import Image
 
+from ivos_bench.annotations.schema import merge_attribute_maps
 from ivos_bench.annotations.validate import Problem, Report, SessionInfo, check_via_file
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.layouts import frames_folder
@@ -25,6 +26,7 @@ from ivos_bench.layouts.raw import (
     SESSION_FILE,
     RawSession,
     SessionFolder,
+    dataset_attribute_map,
     list_frames,
     misplaced_session_files,
     read_dataset_meta,
@@ -47,7 +49,7 @@ def _image_sizes(rep: Report, folder: Path, names: list[str]) -> dict[str, tuple
     return sizes
 
 
-def _validate_frames_folder(rep: Report, folder: Path) -> None:
+def _validate_frames_folder(rep: Report, folder: Path, checks: dict[str, Any]) -> None:
     via = frames_folder.find_via(folder)
     if via is None:
         raise InputUnreadable("no VIA file (annotations.json/.csv or a single .json/.csv) "
@@ -55,7 +57,7 @@ def _validate_frames_folder(rep: Report, folder: Path) -> None:
     frames_dir = frames_folder.frames_dir(folder)
     names = [p.name for p in list_frames(frames_dir)[0]]
     sizes = _image_sizes(rep, frames_dir, names)
-    rep.problems.extend(check_via_file(via, frames=names, sizes=sizes))
+    rep.problems.extend(check_via_file(via, frames=names, sizes=sizes, **checks))
 
 
 def _int_field(rep: Report, path: Path, meta: dict[str, Any], name: str) -> int | None:
@@ -78,7 +80,8 @@ def _check_placement(rep: Report, s: RawSession) -> None:
                     f"match the folder {value!r}", s.meta_file)
 
 
-def _validate_session(rep: Report, s: SessionFolder, dataset_fps: float | None) -> None:
+def _validate_session(rep: Report, s: SessionFolder, dataset_fps: float | None,
+                      checks: dict[str, Any]) -> None:
     """One session; a dataset's session (RawSession) is also checked against its path."""
     meta, sj = s.meta, s.meta_file
     width = _int_field(rep, sj, meta, "width")
@@ -113,7 +116,7 @@ def _validate_session(rep: Report, s: SessionFolder, dataset_fps: float | None) 
                        instance=instance if meta.get("kind") == "teaching"
                        and isinstance(instance, str) else None)
     rep.problems.extend(check_via_file(s.annotation_path, frames=frames, sizes=sizes,
-                                       session=info))
+                                       session=info, **checks))
 
 
 def _session_error(rep: Report, folder: Path, exc: IvosError) -> None:
@@ -121,12 +124,20 @@ def _session_error(rep: Report, folder: Path, exc: IvosError) -> None:
     rep.add_error(exc, code, folder / SESSION_FILE)
 
 
-def _validate_dataset(rep: Report, root: Path, progress: bool) -> None:
+def _validate_dataset(rep: Report, root: Path, progress: bool,
+                      checks: dict[str, Any]) -> None:
     try:
         info = read_dataset_meta(root)
     except IvosError as exc:
         rep.add_error(exc, "unreadable", root / DATASET_FILE)
         return
+    try:  # dataset.json's attribute map, the command line's entries winning
+        amap = merge_attribute_maps(dataset_attribute_map(root, info),
+                                    checks["attribute_map"] or {})
+    except IvosError as exc:
+        rep.add_error(exc, "attribute-map", root / DATASET_FILE)
+        return
+    checks = {**checks, "attribute_map": amap}
     fps = info.get("fps")
     dataset_fps = fps if isinstance(fps, (int, float)) else None
     folders = session_folders(root)
@@ -143,31 +154,36 @@ def _validate_dataset(rep: Report, root: Path, progress: bool) -> None:
         except IvosError as exc:
             _session_error(rep, folder, exc)
             continue
-        _validate_session(rep, session, dataset_fps)
+        _validate_session(rep, session, dataset_fps, checks)
 
 
-def validate_path(path: str | Path, *, progress: bool = False) -> list[Problem]:
+def validate_path(path: str | Path, *, progress: bool = False, schema: str = "auto",
+                  attribute_map: dict[str, str] | None = None) -> list[Problem]:
     """Every problem in a VIA file, a frames folder with a VIA file, one session folder
     (``session.json``), or an IVOS raw dataset root (``dataset.json``). Raises
     InputUnreadable when ``path`` does not exist or is a folder holding none of these;
     problems in files below it are reported, never raised. ``progress`` shows a tqdm bar
-    over a dataset's sessions (stderr)."""
+    over a dataset's sessions (stderr). ``schema`` and ``attribute_map``: as for
+    :func:`~ivos_bench.annotations.validate.check_via_file`; a dataset's
+    ``dataset.json`` ``attribute_map`` applies too, ``attribute_map`` winning field by
+    field (a bad one in dataset.json: an ``attribute-map`` error)."""
     path = Path(path)
     rep = Report()
+    checks: dict[str, Any] = {"schema": schema, "attribute_map": attribute_map}
     if path.is_file():
-        rep.problems.extend(check_via_file(path))
+        rep.problems.extend(check_via_file(path, **checks))
     elif path.is_dir():
         if (path / DATASET_FILE).is_file():
-            _validate_dataset(rep, path, progress)
+            _validate_dataset(rep, path, progress, checks)
         elif (path / SESSION_FILE).is_file():
             try:
                 session = read_session_folder(path)
             except IvosError as exc:
                 _session_error(rep, path, exc)
             else:
-                _validate_session(rep, session, None)
+                _validate_session(rep, session, None, checks)
         else:
-            _validate_frames_folder(rep, path)
+            _validate_frames_folder(rep, path, checks)
     else:
         raise InputUnreadable("no such file or folder", file=path)
     return rep.problems
