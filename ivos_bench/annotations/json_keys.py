@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,7 +107,9 @@ def loads_checked(text: str) -> tuple[Any, list[DuplicateKey]]:
     object holds the last copy, as ``json.loads`` does: the caller decides."""
     found = False
 
-    def pairs_hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    def pairs_hook(pairs: list[tuple[str, Any]], dict: type[dict[str, Any]] = dict,
+                   len: Callable[[Any], int] = len) -> dict[str, Any]:
+        # builtins bound as locals: this runs once per JSON object
         nonlocal found
         d = dict(pairs)
         if len(d) != len(pairs):

@@ -159,14 +159,18 @@ def _bulk(*lists: list[Any]) -> np.ndarray | None:
     both) when every value is a plain finite int/float: the common case, one C-level pass
     and no Python call per number. None when any is not, for the per-value path to
     convert it or to name the first bad one."""
+    floats = False
     for values in lists:
-        if not _PLAIN_NUMBERS.issuperset(map(type, values)):
+        types = set(map(type, values))
+        if not _PLAIN_NUMBERS.issuperset(types):
             return None
+        floats = floats or float in types
     try:
         arr = np.array(lists[0] if len(lists) == 1 else lists, dtype=np.float64)
     except (OverflowError, ValueError, TypeError):  # e.g. an int beyond float range
         return None
-    return arr if _all_finite(arr) else None
+    # ints that convert are finite (too large raises above): only floats can be NaN/inf
+    return arr if not floats or _all_finite(arr) else None
 
 
 def _number_array(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,

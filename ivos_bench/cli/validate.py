@@ -30,7 +30,9 @@ def validate(path: str, as_json: bool, strict: bool, max_lines: int, schema: str
     Reports JSON/CSV syntax errors (line and column), malformed fields, degenerate or
     self-intersecting polygons, vertices outside the image, non-finite numbers, duplicate
     regions, unknown category/instance/role, annotations for frames not on disk,
-    annotated-frame gaps and image sizes that disagree with session.json.
+    annotated-frame gaps and image sizes that disagree with session.json; duplicate JSON
+    keys (both lines); VIA quirks that are read anyway as warnings (via-quirk). The IVOS
+    attribute checks run on files that use the IVOS schema (--schema).
 
     Exit status: 0 no errors (warnings allowed unless --strict), 1 problems found,
     2 some input could not be read at all.
