@@ -8,6 +8,11 @@ and VIA 3 CSV. The file name is never used to decide.
 file, frame (VIA file name) and region. :func:`parse_via` with an ``issues`` list is the
 lenient form ``validate`` uses: malformed regions are recorded and skipped.
 A file that cannot be read at all raises :class:`InputUnreadable` in both forms.
+
+JSON is parsed with a duplicate-key check (:mod:`ivos_bench.annotations.json_keys`): a key
+held twice is an error naming both lines, never a silently lost copy. VIA's own quirks
+(docs/annotations.md, "VIA quirks read with a warning") are read and reported as
+``via-quirk`` warnings: in ``issues`` (lenient) or the ``warnings`` list (strict).
 """
 
 from __future__ import annotations
