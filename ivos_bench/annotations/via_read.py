@@ -8,6 +8,11 @@ and VIA 3 CSV. The file name is never used to decide.
 file, frame (VIA file name) and region. :func:`parse_via` with an ``issues`` list is the
 lenient form ``validate`` uses: malformed regions are recorded and skipped.
 A file that cannot be read at all raises :class:`InputUnreadable` in both forms.
+
+JSON is parsed with a duplicate-key check (:mod:`ivos_bench.annotations.json_keys`): a key
+held twice is an error naming both lines, never a silently lost copy. VIA's own quirks
+(docs/annotations.md, "VIA quirks read with a warning") are read and reported as
+``via-quirk`` warnings: in ``issues`` (lenient) or the ``warnings`` list (strict).
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import io
 import json
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ivos_bench.annotations import schema as sch
+from ivos_bench.annotations.json_keys import DuplicateKey, loads_checked
 from ivos_bench.annotations.model import (
     VIA3_SHAPE_IDS,
     Region,
@@ -32,6 +39,8 @@ from ivos_bench.annotations.model import (
     TemporalSegment,
     ViaFile,
     ViaProject,
+    base_name,
+    is_url,
 )
 from ivos_bench.errors import InputUnreadable, IvosError
 
@@ -51,6 +60,7 @@ class ReadIssue:
     region: int | None = None
     line: int | None = None
     column: int | None = None
+    code: str | None = None
 
 
 class _Skip(Exception):
@@ -58,22 +68,57 @@ class _Skip(Exception):
 
 
 class _Ctx:
-    def __init__(self, path: str, issues: list[ReadIssue] | None) -> None:
+    def __init__(self, path: str, issues: list[ReadIssue] | None,
+                 warnings: list[ReadIssue] | None = None,
+                 attribute_map: Mapping[str, str] | None = None) -> None:
         self.path = path
         self.issues = issues
+        self.fields = sch.field_names(attribute_map)  # attributes of category/instance/role
+        # strict mode: errors raise, warnings go here (None: dropped)
+        self.warnings = issues if issues is not None else warnings
+        # file-level VIA quirks: message -> [first frame, region, line, count] (flush())
+        self.tallies: dict[str, list[Any]] = {}
 
     def error(self, message: str, frame: str | None = None, region: int | None = None,
-              line: int | None = None) -> _Skip:
+              line: int | None = None, column: int | None = None,
+              code: str | None = None) -> _Skip:
         """Raise (strict) or record and return a _Skip for the caller to raise."""
         if self.issues is None:
-            raise IvosError(message, file=self.path, frame=frame, region=region, line=line)
-        self.issues.append(ReadIssue(message, "error", frame, region, line))
+            raise IvosError(message, file=self.path, frame=frame, region=region, line=line,
+                            column=column)
+        self.issues.append(ReadIssue(message, "error", frame, region, line, column, code))
         return _Skip()
 
     def warn(self, message: str, frame: str | None = None, region: int | None = None,
-             line: int | None = None) -> None:
-        if self.issues is not None:
-            self.issues.append(ReadIssue(message, "warning", frame, region, line))
+             line: int | None = None, code: str | None = None) -> None:
+        if self.warnings is not None:
+            self.warnings.append(ReadIssue(message, "warning", frame, region, line, None, code))
+
+    def tally(self, message: str, frame: str | None = None, region: int | None = None,
+              line: int | None = None) -> None:
+        """A VIA quirk that may recur in every entry: one warning per VIA file, at its first
+        place, with the count (:meth:`flush`)."""
+        t = self.tallies.get(message)
+        if t is None:
+            self.tallies[message] = [frame, region, line, 1]
+        else:
+            t[3] += 1
+
+    def flush(self) -> None:
+        """Emit the tallied quirks as warnings (code ``via-quirk``)."""
+        for message, (frame, region, line, n) in self.tallies.items():
+            self.warn(f"{message} ({n} time{'' if n == 1 else 's'} in this file, the first "
+                      "here)", frame, region, line, "via-quirk")
+        self.tallies.clear()
+
+    def duplicates(self, found: list[DuplicateKey], line: int | None = None) -> None:
+        """Report duplicate JSON keys: ``line`` given (a CSV cell), at that line; else at
+        the later copy's line and column. Strict: raises for the first."""
+        for d in found:
+            if line is None:
+                self.error(d.describe(), line=d.line, column=d.column, code="duplicate-key")
+            else:
+                self.error(d.describe(lines=False), line=line, code="duplicate-key")
 
 
 # ---------------------------------------------------------------- numbers and shapes
@@ -96,6 +141,8 @@ def _number(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | N
         except ValueError:
             raise ctx.error(f"{what} must be a number, got {value!r}", frame, region,
                             line) from None
+        ctx.tally("numbers written as strings (e.g. \"12\"): read as numbers", frame, region,
+                  line)
     else:
         raise ctx.error(f"{what} must be a number, got {type(value).__name__}", frame, region,
                         line)
@@ -117,14 +164,18 @@ def _bulk(*lists: list[Any]) -> np.ndarray | None:
     both) when every value is a plain finite int/float: the common case, one C-level pass
     and no Python call per number. None when any is not, for the per-value path to
     convert it or to name the first bad one."""
+    floats = False
     for values in lists:
-        if not _PLAIN_NUMBERS.issuperset(map(type, values)):
+        types = set(map(type, values))
+        if not _PLAIN_NUMBERS.issuperset(types):
             return None
+        floats = floats or float in types
     try:
         arr = np.array(lists[0] if len(lists) == 1 else lists, dtype=np.float64)
     except (OverflowError, ValueError, TypeError):  # e.g. an int beyond float range
         return None
-    return arr if _all_finite(arr) else None
+    # ints that convert are finite (too large raises above): only floats can be NaN/inf
+    return arr if not floats or _all_finite(arr) else None
 
 
 def _number_array(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
@@ -206,6 +257,8 @@ _PARAM_KINDS = frozenset((ShapeKind.POINT, ShapeKind.RECT, ShapeKind.CIRCLE, Sha
 def _shape_v3(ctx: _Ctx, xy: list[Any], frame: str | None, region: int | None,
               line: int | None = None) -> Shape:
     sid = xy[0]
+    if isinstance(sid, str) and sid.strip().isdigit():
+        sid = int(_number(ctx, sid, "VIA 3 shape id", frame, region, line))
     if isinstance(sid, bool) or not isinstance(sid, (int, float)) or sid not in VIA3_SHAPE_IDS:
         raise ctx.error(f"unknown VIA 3 shape id {sid!r}", frame, region, line)
     kind = VIA3_SHAPE_IDS[int(sid)]
@@ -258,10 +311,18 @@ def _ivos_field(value: Any) -> str | None:
     return None
 
 
+#: What an ``undefined`` value in a CSV attribute cell is read as (then taken as missing).
+_UNDEFINED = "\x00undefined\x00"
+#: JSON strings (kept) or a bare ``undefined`` (VIA 2.0.x CSV exports write these).
+_UNDEFINED_TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|\bundefined\b')
+
+
 def _make_region(file: str, shape: Shape, index: int, attrs: dict[str, Any],
-                 frame: int | None = None, time: float | None = None) -> Region:
-    return Region(file, shape, index, attrs, _ivos_field(attrs.get("category")),
-                  _ivos_field(attrs.get("instance")), _ivos_field(attrs.get("role")), frame, time)
+                 frame: int | None = None, time: float | None = None,
+                 fields: tuple[str, str, str] = sch.IVOS_FIELDS) -> Region:
+    cat, inst, role = fields
+    return Region(file, shape, index, attrs, _ivos_field(attrs.get(cat)),
+                  _ivos_field(attrs.get(inst)), _ivos_field(attrs.get(role)), frame, time)
 
 
 def _attrs(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
@@ -270,10 +331,20 @@ def _attrs(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | No
         return {}
     if not isinstance(value, dict):
         raise ctx.error(f"{what} must be an object", frame, region, line)
-    return {str(k): v for k, v in value.items()}
+    out = dict(value)  # parsed JSON: the keys are strings
+    if float in map(type, out.values()) or _UNDEFINED in out.values():  # C-level scans
+        for k, v in value.items():
+            if v == _UNDEFINED or (isinstance(v, float) and not math.isfinite(v)):
+                del out[k]
+                shown = "undefined" if v == _UNDEFINED else json.dumps(v)
+                ctx.warn(f"{what}: attribute {k!r} is {shown} (a VIA export bug): taken as "
+                         "missing", frame, region, line, "via-quirk")
+    return out
 
 
-def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None) -> int | None:
+def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None,
+          text: bool = False) -> int | None:
+    """A file size (None: unknown). ``text``: a CSV cell, where every number is text."""
     if value is None or value == "":
         return None
     try:
@@ -283,7 +354,21 @@ def _size(ctx: _Ctx, value: Any, frame: str, line: int | None = None) -> int | N
     if size is None or (isinstance(value, float) and not value.is_integer()):
         ctx.warn(f"file size {value!r} is not an integer", frame, line=line)
         return None
+    if isinstance(value, str) and not text:
+        ctx.tally("file size written as a string: read as a number", frame, line=line)
+    # -1 is how VIA (and write_via) write "unknown" (e.g. an image loaded from a URL):
+    # read as unknown without a word, else every written file would warn
+    if size < -1:
+        ctx.warn(f"file size {value!r} is negative: taken as unknown", frame, line=line)
     return None if size < 0 else size
+
+
+def _file_name(ctx: _Ctx, name: str, line: int | None = None) -> str:
+    """``name`` as it is; a URL (``http://``, ``file://``) is noted once per file."""
+    if is_url(name):
+        ctx.tally("file names are URLs: the last component of the URL path (percent-decoded)"
+                  " is the frame", name, line=line)
+    return name
 
 
 # ---------------------------------------------------------------- VIA 1/2 JSON
@@ -294,7 +379,8 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
     if version is None:
         version = 2
         for e in meta.values():
-            if isinstance(e, dict) and (isinstance(e.get("regions"), dict)
+            # a non-empty {"0": ...}: VIA 2 writes [] but some tools {} for no regions
+            if isinstance(e, dict) and ((isinstance(e.get("regions"), dict) and e["regions"])
                                         or "base64_img_data" in e or "fileref" in e):
                 version = 1
                 break
@@ -310,14 +396,20 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
             if not isinstance(name, str) or not name:
                 raise ctx.error(f"entry {key!r} lacks a 'filename'", str(key))
             fattrs = _attrs(ctx, e.get("file_attributes"), "file_attributes", name, None)
+            if "fileref" in e and not isinstance(e["fileref"], str):
+                ctx.tally("'fileref' is an object (VIA 1 wrote the browser's File object): "
+                          "ignored", name)
             if name in names:
                 ctx.warn("file is listed twice; its regions are merged", name)
             else:
                 names.add(name)
-                files.append(ViaFile(name, _size(ctx, e.get("size", -1), name), fattrs))
+                files.append(ViaFile(_file_name(ctx, name), _size(ctx, e.get("size"), name),
+                                     fattrs))
         except _Skip:
             continue
         raw = e.get("regions", [])
+        if raw == {} and version == 2:
+            ctx.tally("no regions written as {} (the VIA 1 form) in a VIA 2 file", name)
         if isinstance(raw, dict):  # VIA 1: {"0": region, "1": ...}; ids are positions
             keys = list(raw)
             if all(isinstance(k, str) and k.isdigit() for k in keys):
@@ -332,11 +424,16 @@ def _entries_v12(ctx: _Ctx, meta: dict[str, Any], version: int | None
         per_file[name] = base + len(items)
         for i, r in enumerate(items):
             try:
+                if r in ({}, [], None) or (isinstance(r, dict)
+                                           and r.get("shape_attributes") in ({}, [])):
+                    ctx.warn("empty region (no shape): skipped", name, base + i,
+                             code="via-quirk")
+                    continue
                 if not isinstance(r, dict):
                     raise ctx.error("region must be an object", name, i)
                 shape = _shape_v12(ctx, r.get("shape_attributes"), version, name, i)
                 attrs = _attrs(ctx, r.get("region_attributes"), "region_attributes", name, i)
-                regions.append(_make_region(name, shape, base + i, attrs))
+                regions.append(_make_region(name, shape, base + i, attrs, fields=ctx.fields))
             except _Skip:
                 continue
     return version, files, regions
@@ -363,11 +460,11 @@ def _via3(ctx: _Ctx, d: dict[str, Any], fps: float | None) -> ViaProject:
             continue
         name = f.get("fname") if isinstance(f.get("fname"), str) and f.get("fname") else None
         if name is None and isinstance(f.get("src"), str) and f["src"]:
-            name = re.split(r"[/\\]", f["src"])[-1]
+            name = base_name(f["src"])
         if name is None:
             ctx.error(f"file {fid!r} lacks 'fname'")
             continue
-        fid_name[str(fid)] = name
+        fid_name[str(fid)] = _file_name(ctx, name)
         fid_video[str(fid)] = f.get("type") in (4, 8)
     vid_fid: dict[str, str] = {}
     for vid, v in views.items():
@@ -433,7 +530,7 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
                 video[name] = True
                 if fps:
                     frame = round(time * fps)
-            regions.append(_make_region(name, shape, idx, attrs, frame, time))
+            regions.append(_make_region(name, shape, idx, attrs, frame, time, ctx.fields))
             counts[key] = idx + 1
         except _Skip:
             counts[key] = idx + 1
@@ -446,16 +543,33 @@ def _via3_rows(ctx: _Ctx, rows: list[tuple[str, Any, Any, Any, int | None]],
 
 
 def _csv_json(ctx: _Ctx, cell: str, what: str, frame: str | None, region: int | None,
-              line: int) -> Any:
+              line: int, attributes: bool = False) -> Any:
+    """A CSV cell's JSON. ``attributes``: an attribute cell, where a bare ``undefined``
+    (VIA 2.0.x) is read as :data:`_UNDEFINED` (for :func:`_attrs` to take as missing)."""
+    if not cell.strip():
+        return {}
     try:
-        return json.loads(cell) if cell.strip() else {}
+        value, dups = loads_checked(cell)
     except ValueError as exc:
-        raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        if not (attributes and "undefined" in cell):
+            raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        fixed = _UNDEFINED_TOKEN.sub(lambda m: m.group() if m.group()[0] == '"'
+                                     else json.dumps(_UNDEFINED), cell)
+        try:
+            value, dups = loads_checked(fixed)
+        except ValueError:
+            raise ctx.error(f"{what} is not valid JSON: {exc}", frame, region, line) from None
+        if value == _UNDEFINED:
+            ctx.warn(f"{what} is undefined (a VIA export bug): taken as none", frame, region,
+                     line, "via-quirk")
+            value = {}
+    ctx.duplicates(dups, line)
+    return value
 
 
 def _read_csv(ctx: _Ctx, text: str, fps: float | None) -> ViaProject:
     lines = text.splitlines()
-    comments: list[str] = []
+    comments: list[tuple[int, str]] = []  # (1-based line, text)
     header_at = None
     kind = None
     for i, ln in enumerate(lines):
@@ -473,7 +587,7 @@ def _read_csv(ctx: _Ctx, text: str, fps: float | None) -> ViaProject:
             header_at, kind = i, 3
             break
         if s.startswith("#"):
-            comments.append(s)
+            comments.append((i + 1, s))
             continue
         break
     if header_at is None or kind is None:
@@ -512,35 +626,44 @@ def _csv12(ctx: _Ctx, records: list[tuple[int, list[str]]], version: int) -> Via
             if not name:
                 raise ctx.error("CSV row has an empty filename", line=line)
             if name not in files:
-                fattrs = _attrs(ctx, _csv_json(ctx, row[2], "file_attributes", name, None, line),
+                fattrs = _attrs(ctx, _csv_json(ctx, row[2], "file_attributes", name, None, line,
+                                               attributes=True),
                                 "file_attributes", name, None, line)
-                files[name] = ViaFile(name, _size(ctx, row[1], name, line), fattrs)
+                files[name] = ViaFile(_file_name(ctx, name, line),
+                                      _size(ctx, row[1], name, line, text=True), fattrs)
             shape_raw = _csv_json(ctx, row[5], "region_shape_attributes", name, None, line)
             count = row[3].strip()
-            if (count in ("", "0")) and shape_raw in ({}, None):
+            if shape_raw in ({}, [], None):
+                if count not in ("", "0"):
+                    ctx.warn("empty region (no shape): skipped", name, per_file.get(name, 0),
+                             line, "via-quirk")
+                    per_file[name] = per_file.get(name, 0) + 1
                 continue
             idx = per_file.get(name, 0)
             per_file[name] = idx + 1
             shape = _shape_v12(ctx, shape_raw, version, name, idx, line)
-            attrs = _attrs(ctx, _csv_json(ctx, row[6], "region_attributes", name, idx, line),
+            attrs = _attrs(ctx, _csv_json(ctx, row[6], "region_attributes", name, idx, line,
+                                          attributes=True),
                            "region_attributes", name, idx, line)
-            regions.append(_make_region(name, shape, idx, attrs))
+            regions.append(_make_region(name, shape, idx, attrs, fields=ctx.fields))
         except _Skip:
             continue
     return ViaProject(version, "csv", list(files.values()), regions, [], {}, ctx.path)
 
 
-def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[str],
+def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[tuple[int, str]],
           fps: float | None) -> ViaProject:
     table: dict[str, Any] = {}
-    for c in comments:
+    for at, c in comments:
         body = c.lstrip("#").strip()
         if body.upper().startswith("ATTRIBUTE"):
             try:
-                parsed = json.loads(body.split("=", 1)[1])
+                parsed, dups = loads_checked(body.split("=", 1)[1])
             except (ValueError, IndexError):
-                ctx.warn("the '# ATTRIBUTE =' comment is not valid JSON; attribute ids kept")
+                ctx.warn("the '# ATTRIBUTE =' comment is not valid JSON; attribute ids kept",
+                         line=at)
                 continue
+            ctx.duplicates(dups, at)
             if isinstance(parsed, dict):
                 # VIA 3.0.x writes the full table; some versions write "# ATTRIBUTES =
                 # {id: name}" only (no options: option ids are then kept as they are)
@@ -565,7 +688,8 @@ def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[str],
             if not isinstance(flist, list) or not flist or not isinstance(flist[0], str) \
                     or not flist[0]:
                 raise ctx.error("file_list must be a JSON list of file names", line=line)
-            name = re.split(r"[/\\]", flist[0])[-1] or flist[0]
+            name = _file_name(ctx, base_name(flist[0]) if not is_url(flist[0]) else flist[0],
+                              line)
             z = _csv_json(ctx, row[3], "temporal_coordinates", name, None, line)
             xy = _csv_json(ctx, row[4], "spatial_coordinates", name, None, line)
             av = _csv_json(ctx, row[5], "metadata", name, None, line)
@@ -607,19 +731,30 @@ def _json_kind(d: dict[str, Any]) -> str:
 
 
 def parse_via(path: str | Path, fps: float | None = None,
-              issues: list[ReadIssue] | None = None, text: str | None = None) -> ViaProject:
+              issues: list[ReadIssue] | None = None, text: str | None = None, *,
+              warnings: list[ReadIssue] | None = None,
+              attribute_map: Mapping[str, str] | None = None) -> ViaProject:
     """Read ``path`` (or ``text``, named ``path``); see the module docstring for strict vs
-    lenient (``issues`` given) behaviour."""
+    lenient (``issues`` given) behaviour. Strict mode appends warnings (VIA quirks read as
+    documented, code ``via-quirk``) to ``warnings`` when given. ``attribute_map``: IVOS
+    field -> the region attribute it is read from (:func:`~ivos_bench.annotations.schema.
+    parse_attribute_map`; fields not in it: their own name)."""
     path = Path(path)
-    ctx = _Ctx(str(path), issues)
+    ctx = _Ctx(str(path), issues, warnings, attribute_map)
     if text is None:
         text = _decode(path)
+    project = _parse(ctx, path, text, fps)
+    ctx.flush()
+    return project
+
+
+def _parse(ctx: _Ctx, path: Path, text: str, fps: float | None) -> ViaProject:
     stripped = text.lstrip()
     if not stripped:
         raise InputUnreadable("empty file, not a VIA file", file=path)
     if stripped[0] in "{[":
         try:
-            data = json.loads(text)
+            data, dups = loads_checked(text)
         except RecursionError:
             raise InputUnreadable("JSON nested too deeply", file=path) from None
         except json.JSONDecodeError as exc:
@@ -627,6 +762,7 @@ def parse_via(path: str | Path, fps: float | None = None,
                                   column=exc.colno) from None
         if not isinstance(data, dict):
             raise InputUnreadable("not a VIA file: the JSON is not an object", file=path)
+        ctx.duplicates(dups)
         kind = _json_kind(data)
         try:
             if kind == "via2-project":
@@ -649,12 +785,17 @@ def parse_via(path: str | Path, fps: float | None = None,
     return _read_csv(ctx, text, fps)
 
 
-def read_via(path: str | Path, fps: float | None = None) -> ViaProject:
+def read_via(path: str | Path, fps: float | None = None, *,
+             warnings: list[ReadIssue] | None = None,
+             attribute_map: Mapping[str, str] | None = None) -> ViaProject:
     """Read a VIA file of any version/format (detected from the content).
 
     ``fps`` (frames/s) turns VIA 3 video times ``z=[t]`` into ``Region.frame =
     round(t * fps)``; without it ``frame`` is None and ``time`` kept. Raises
     :class:`InputUnreadable` when the file cannot be read as VIA (JSON syntax errors with
-    line and column) and :class:`IvosError` for malformed content (file, frame, region).
+    line and column) and :class:`IvosError` for malformed content (file, frame, region;
+    a duplicate JSON key: its line and column). The VIA quirks read as they are
+    (docs/annotations.md) are appended to ``warnings`` when given. ``attribute_map``
+    names the region attributes ``Region.category/instance/role`` come from.
     """
-    return parse_via(path, fps)
+    return parse_via(path, fps, warnings=warnings, attribute_map=attribute_map)
