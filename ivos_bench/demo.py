@@ -14,6 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ivos_bench.atomic import write_bytes
+
 #: Segmenters the demo runs under ``hri``, with the names their leaderboard rows get.
 DEMO_SEGMENTERS: tuple[tuple[str, str], ...] = (
     ("all-foreground", "All-foreground"),
@@ -176,7 +178,7 @@ def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int
     shutil.rmtree(board, ignore_errors=True)
     board.mkdir(parents=True)
     for entry in sorted(shipped_leaderboard_dir().glob("reported--*.json")):
-        shutil.copy2(entry, board / entry.name)
+        write_bytes(board / entry.name, entry.read_bytes())
     names = dict(chosen)
     for spec, run_dir in result.runs.items():
         add_run(run_dir, board, name=names[spec], index=index, warn=lambda m: log(f"  {m}"))

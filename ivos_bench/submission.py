@@ -351,11 +351,11 @@ def write_zip(out: Path, files: dict[str, Path | bytes]) -> dict[str, str]:
     Members are written in sorted order, dated :data:`ZIP_DATE_TIME`, mode 0644,
     deflated at level 9, and a ``SHA256SUMS`` manifest of them all comes last, so that
     the same inputs give the same bytes. Files are streamed (not held in memory); the
-    zip is written atomically. Returns {member: sha256 hex}.
+    zip is written atomically, with ``open``'s mode (0o666 less the umask). Returns
+    {member: sha256 hex}.
     """
     sums: dict[str, str] = {}
-    # mode=None: the zip keeps mkstemp's 0o600, as it always had
-    with atomic_open(out, mode=None) as fh, zipfile.ZipFile(fh, "w") as zf:
+    with atomic_open(out) as fh, zipfile.ZipFile(fh, "w") as zf:
         for name in sorted(files):
             src = files[name]
             with zf.open(_zip_info(name), "w") as dst:

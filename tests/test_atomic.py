@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import stat
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -55,17 +58,6 @@ def test_empty_destination_is_accepted(tmp_path: Path) -> None:
     assert (dest / "f").read_text() == "z"
 
 
-def test_written_file_has_the_usual_mode(tmp_path: Path) -> None:
-
-    from ivos_bench import atomic
-
-    write_bytes(tmp_path / "f.bin", b"x")
-    with open(tmp_path / "plain.bin", "wb"):
-        pass
-    expected = (tmp_path / "plain.bin").stat().st_mode & 0o777
-    assert (tmp_path / "f.bin").stat().st_mode & 0o777 == expected == atomic._FILE_MODE
-
-
 def _listing(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
 
@@ -77,6 +69,7 @@ def test_interrupted_writes_leave_the_old_file_and_no_temp(tmp_path: Path,
     write_text(tmp_path / "a.txt", "old")
     writer = AtomicWriter(tmp_path)
     writer.write("sub/b.bin", b"old")
+    writer.sync()
 
     def interrupted(src: object, dst: object) -> None:
         raise KeyboardInterrupt  # e.g. Ctrl-C just before the rename
@@ -84,8 +77,10 @@ def test_interrupted_writes_leave_the_old_file_and_no_temp(tmp_path: Path,
     monkeypatch.setattr(atomic.os, "replace", interrupted)
     with pytest.raises(KeyboardInterrupt):
         write_bytes(tmp_path / "a.txt", b"new")
+    writer.write("sub/b.bin", b"new")
+    writer.write("sub/c.bin", b"new")
     with pytest.raises(KeyboardInterrupt):
-        writer.write("sub/b.bin", b"new")
+        writer.sync()
     with pytest.raises(KeyboardInterrupt), atomic_open(tmp_path / "a.txt") as fh:
         fh.write(b"new")
     monkeypatch.undo()
@@ -108,41 +103,33 @@ def test_atomic_open_streams_and_a_failing_block_changes_nothing(tmp_path: Path)
     assert _listing(tmp_path) == ["deep", "deep/out.zip"]
 
 
-def test_atomic_open_modes(tmp_path: Path) -> None:
-    from ivos_bench import atomic
-
-    with atomic_open(tmp_path / "shared") as fh:
-        fh.write(b"x")
-    with atomic_open(tmp_path / "private", mode=None) as fh:
-        fh.write(b"x")
-    assert (tmp_path / "shared").stat().st_mode & 0o777 == atomic._FILE_MODE
-    assert (tmp_path / "private").stat().st_mode & 0o777 == 0o600
-
-
-def test_atomic_writer_makes_folders_replaces_files_and_cleans_up(tmp_path: Path) -> None:
+def test_atomic_writer_stages_files_until_sync_and_cleans_up(tmp_path: Path) -> None:
     writer = AtomicWriter(tmp_path / "run")
     assert writer.write("predictions/a/b/00000.png", b"one") == (
         tmp_path / "run" / "predictions" / "a" / "b" / "00000.png")
     writer.write("predictions/a/b/00001.png", b"two")
-    writer.write(Path("predictions/a/b/00000.png"), b"three")
+    writer.write(Path("predictions/a/b/00000.png"), b"three")  # staged again: replaced
     run = tmp_path / "run"
+    assert not (run / "predictions/a/b/00000.png").exists()  # nothing visible before sync
+    writer.sync()
     assert (run / "predictions/a/b/00000.png").read_bytes() == b"three"
     assert (run / "predictions/a/b/00001.png").read_bytes() == b"two"
+    writer.write("predictions/a/b/00001.png", b"new")
+    writer.sync()
+    assert (run / "predictions/a/b/00001.png").read_bytes() == b"new"
     with pytest.raises(TypeError):
         writer.write("predictions/a/b/00001.png", "not bytes")  # type: ignore[arg-type]
-    assert (run / "predictions/a/b/00001.png").read_bytes() == b"two"
+    writer.sync()
+    assert (run / "predictions/a/b/00001.png").read_bytes() == b"new"
     assert _listing(run) == ["predictions", "predictions/a", "predictions/a/b",
                              "predictions/a/b/00000.png", "predictions/a/b/00001.png"]
-    with open(tmp_path / "plain", "wb"):
-        pass
-    assert ((run / "predictions/a/b/00000.png").stat().st_mode & 0o777
-            == (tmp_path / "plain").stat().st_mode & 0o777)
     # a folder removed behind the writer's back is an error, not a silent re-create
     import shutil
 
     shutil.rmtree(run / "predictions" / "a")
     with pytest.raises(FileNotFoundError):
         writer.write("predictions/a/b/00002.png", b"x")
+    writer.sync()
     assert _listing(run) == ["predictions"]
 
 
@@ -160,3 +147,151 @@ def test_atomic_path_hands_a_named_file_that_replaces_the_target_only_on_success
         raise RuntimeError("the writer failed")
     assert target.read_bytes() == b"first"
     assert sorted(p.name for p in target.parent.iterdir()) == ["rec.rrd"]
+
+
+# ------------------------------------------------------------------ modes and the umask
+
+
+@pytest.fixture(params=[0o022, 0o077, 0o002], ids=lambda m: f"umask-{m:03o}")
+def umask(request: pytest.FixtureRequest) -> Iterator[int]:
+    """Run the test under this umask (set after ivos_bench.atomic was imported), then
+    restore the previous one."""
+    old = os.umask(request.param)
+    try:
+        yield request.param
+    finally:
+        os.umask(old)
+
+
+def _mode(path: Path) -> int:
+    return path.stat().st_mode & 0o777
+
+
+def test_every_helper_gives_files_and_folders_the_umask_modes(tmp_path: Path,
+                                                              umask: int) -> None:
+    file_mode, dir_mode = 0o666 & ~umask, 0o777 & ~umask
+    write_bytes(tmp_path / "new" / "a.bin", b"x")
+    write_text(tmp_path / "b.txt", "x")
+    with atomic_open(tmp_path / "c.zip") as fh:
+        fh.write(b"x")
+    with atomic_path(tmp_path / "d.rrd") as tmp:
+        tmp.write_bytes(b"x")
+    writer = AtomicWriter(tmp_path / "run")
+    writer.write("predictions/seq/a/00000.png", b"x")
+    writer.sync()
+    with atomic_dir(tmp_path / "tree") as tmp:
+        (tmp / "sub" / "deeper").mkdir(parents=True)
+        (tmp / "sub" / "deeper" / "f.txt").write_text("x")
+        write_text(tmp / "meta" / "info.json", "{}")
+    files = [tmp_path / "new" / "a.bin", tmp_path / "b.txt", tmp_path / "c.zip",
+             tmp_path / "d.rrd", tmp_path / "run/predictions/seq/a/00000.png",
+             tmp_path / "tree/sub/deeper/f.txt", tmp_path / "tree/meta/info.json"]
+    folders = [tmp_path / "new", tmp_path / "run", tmp_path / "run/predictions",
+               tmp_path / "run/predictions/seq/a", tmp_path / "tree", tmp_path / "tree/sub",
+               tmp_path / "tree/sub/deeper", tmp_path / "tree/meta"]
+    assert {str(p.relative_to(tmp_path)): _mode(p) for p in files} == {
+        str(p.relative_to(tmp_path)): file_mode for p in files}
+    assert {str(p.relative_to(tmp_path)): _mode(p) for p in folders} == {
+        str(p.relative_to(tmp_path)): dir_mode for p in folders}
+
+
+def test_an_explicit_mode_is_kept_whatever_the_umask(tmp_path: Path, umask: int) -> None:
+    with atomic_open(tmp_path / "private", mode=0o600) as fh:
+        fh.write(b"x")
+    with atomic_path(tmp_path / "shared", mode=0o644) as tmp:
+        tmp.write_bytes(b"x")
+    assert (_mode(tmp_path / "private"), _mode(tmp_path / "shared")) == (0o600, 0o644)
+
+
+def test_the_umask_is_never_changed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Reading the umask means setting it, which races with other threads' file creation."""
+    def refuse(mask: int) -> int:
+        raise AssertionError("os.umask called")
+
+    monkeypatch.setattr(os, "umask", refuse)
+    write_bytes(tmp_path / "a", b"x")
+    with atomic_dir(tmp_path / "d") as tmp:
+        (tmp / "f").write_text("x")
+    AtomicWriter(tmp_path / "w").write("x/y", b"z")
+
+
+# ------------------------------------------------------------------ durability
+
+
+class _Journal:
+    """Records fsyncs (as the inode and whether a folder) and renames (as the inode moved,
+    then the destination), in order."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        from ivos_bench import atomic
+
+        self.events: list[tuple[str, int, str]] = []
+        real_fsync, real_replace = os.fsync, os.replace
+
+        def fsync(fd: int) -> None:
+            st = os.fstat(fd)
+            self.events.append(("fsync", st.st_ino, "dir" if stat.S_ISDIR(st.st_mode)
+                                else "file"))
+            real_fsync(fd)
+
+        def replace(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> None:
+            self.events.append(("replace", os.stat(src).st_ino, str(dst)))
+            real_replace(src, dst)
+
+        monkeypatch.setattr(atomic.os, "fsync", fsync)
+        monkeypatch.setattr(atomic.os, "replace", replace)
+
+    def check_file(self, path: Path) -> None:
+        """The file's data was fsynced before its rename, its folder after it."""
+        ino, folder = path.stat().st_ino, path.parent.stat().st_ino
+        renamed = self.events.index(("replace", ino, str(path)))
+        assert ("fsync", ino, "file") in self.events[:renamed]
+        assert ("fsync", folder, "dir") in self.events[renamed:]
+
+
+def test_single_files_are_fsynced_before_the_rename_and_the_folder_after(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    journal = _Journal(monkeypatch)
+    write_bytes(tmp_path / "a.bin", b"a")
+    with atomic_open(tmp_path / "b.zip") as fh:
+        fh.write(b"b")
+    with atomic_path(tmp_path / "c.rrd") as tmp:
+        tmp.write_bytes(b"c")  # written by name, closed by the writer
+    for name in ("a.bin", "b.zip", "c.rrd"):
+        journal.check_file(tmp_path / name)
+
+
+def test_atomic_writer_sync_fsyncs_each_file_before_its_rename_then_the_folders(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    journal = _Journal(monkeypatch)
+    writer = AtomicWriter(tmp_path / "run")
+    paths = [writer.write(f"predictions/s/{i:05d}.png", b"x") for i in range(20)]
+    assert journal.events == []  # staging alone neither fsyncs nor renames
+    writer.sync()
+    renames = [i for i, e in enumerate(journal.events) if e[0] == "replace"]
+    for path in paths:
+        assert ("fsync", path.stat().st_ino, "file") in journal.events[:renames[0]]
+    # after the renames: the folder the files are in and the parent of each folder created
+    after = sorted(journal.events[renames[-1] + 1:])
+    assert after == sorted(("fsync", (tmp_path / p).stat().st_ino, "dir") for p in
+                           ("run/predictions/s", "run/predictions", "run", "."))
+    count = len(journal.events)
+    writer.sync()
+    assert len(journal.events) == count  # nothing staged, nothing to flush
+
+
+def test_atomic_dir_fsyncs_the_whole_tree_before_the_rename(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    journal = _Journal(monkeypatch)
+    with atomic_dir(tmp_path / "tree") as tmp:
+        (tmp / "a" / "b").mkdir(parents=True)
+        for i in range(30):  # more files than fsync threads
+            (tmp / "a" / "b" / f"f{i}").write_bytes(b"x")
+        (tmp / "g").write_bytes(b"y")
+    tree = tmp_path / "tree"
+    renamed = journal.events.index(("replace", tree.stat().st_ino, str(tree)))
+    for p in (*(tree / "a/b").iterdir(), tree / "g"):
+        assert ("fsync", p.stat().st_ino, "file") in journal.events[:renamed]
+    for p in (tree / "a/b", tree / "a", tree):
+        assert ("fsync", p.stat().st_ino, "dir") in journal.events[:renamed]
+    assert ("fsync", tmp_path.stat().st_ino, "dir") in journal.events[renamed:]

@@ -109,6 +109,7 @@ class RunState:
         if result.status == "done":
             for rel, data in result.files:
                 self.writer.write(rel, data)
+            self.writer.sync()
             part = scores_frame(result.scores)
             write_bytes(self.dir / rf.unit_scores_file(result.ordinal), parquet_bytes(part))
             self.parts[result.ordinal] = part

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -76,3 +77,15 @@ def test_resume_refuses_other_seed_and_bad_files(tmp_path: Path) -> None:
         load_net(bad, "student")
     with pytest.raises(IvosError, match="unknown network"):
         train("critic", FakeIndex(1, 2), out, settings=FAST, progress=False)
+
+
+def test_weights_and_checkpoints_honour_the_umask(tmp_path: Path) -> None:
+    old = os.umask(0o027)
+    try:
+        train("student", FakeIndex(1, 2), tmp_path / "out" / "w.pt", settings=FAST,
+              progress=False)
+    finally:
+        os.umask(old)
+    modes = {p.name: p.stat().st_mode & 0o777 for p in [tmp_path / "out",
+                                                         *(tmp_path / "out").iterdir()]}
+    assert modes == {"out": 0o750, "w.pt": 0o640, "w.pt.ckpt": 0o640}
