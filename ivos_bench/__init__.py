@@ -1,10 +1,11 @@
 """ivos-bench: dataset toolkit and benchmark harness for IVOS.
 
-Heavy submodules (torch, rerun) are never imported here, so that ``import ivos_bench``
-and the CLI start fast.
+Heavy submodules (numpy, torch, rerun) are never imported here, so that ``import
+ivos_bench`` and the CLI start fast. Subpackages are imported where they are named:
+``from ivos_bench import annotations`` (or ``harness``, ``viz``, ...) imports and gives
+the subpackage, in any order. This module has no ``from __future__ import annotations``:
+that statement binds the name ``annotations`` here, which would shadow the subpackage.
 """
-
-from __future__ import annotations
 
 from typing import Any
 
