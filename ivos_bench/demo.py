@@ -7,6 +7,7 @@ rebuilt on each call so what the demo prints always comes from this call's runs.
 
 from __future__ import annotations
 
+import logging
 import os
 import shutil
 import time
@@ -15,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ivos_bench.atomic import write_bytes
+
+_log = logging.getLogger(__name__)
 
 #: Segmenters the demo runs under ``hri``, with the names their leaderboard rows get.
 DEMO_SEGMENTERS: tuple[tuple[str, str], ...] = (
@@ -128,11 +131,13 @@ def format_miou_table(miou: dict[str, dict[str, float]]) -> str:
 def run_demo(base: str | Path | None = None, *, preset: str = "small", seed: int = 0,
              regenerate: bool = False,
              workers: int = 1, segmenters: tuple[str, ...] | None = None,
-             log: Callable[[str], None] = print) -> DemoResult:
+             log: Callable[[str], None] = _log.info) -> DemoResult:
     """Run the whole path on the ``preset`` synthetic world in ``base`` (default
     :func:`default_demo_dir` / ``<preset>-seed<seed>``) and return what it wrote.
 
-    ``segmenters`` restricts :data:`DEMO_SEGMENTERS` (by spec). Raises IvosError when a
+    ``log`` receives the report's lines (default: the ``ivos_bench.demo`` logger, at
+    INFO; ``ivos-bench demo`` prints them). ``segmenters`` restricts
+    :data:`DEMO_SEGMENTERS` (by spec). Raises IvosError when a
     stage fails; a segmenter whose run has failed units is reported and left off the
     leaderboard.
     """

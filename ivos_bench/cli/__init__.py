@@ -5,11 +5,16 @@ verb module (and so no numpy/torch/rerun). To add a verb: write
 ``ivos_bench/cli/<verb>.py`` with a click command and add one line to ``VERBS``.
 Plugins add verbs through the ``ivos_bench.commands`` entry-point group
 (:mod:`ivos_bench.cli.plugins`, docs/plugins.md), listed and loaded just as lazily.
+
+The library never prints: its warnings and progress lines are records of the
+``ivos_bench`` loggers, which the CLI shows on stderr for the length of a command
+(:class:`StderrLogHandler`: ``warning: <message>``, progress lines as they are).
 """
 
 from __future__ import annotations
 
 import importlib
+import logging
 import sys
 from collections.abc import Sequence
 
@@ -52,6 +57,36 @@ VERBS: dict[str, tuple[str, str]] = {
 _state = {"debug": False}
 
 
+class StderrLogHandler(logging.Handler):
+    """Library log records on stderr as the CLI prints its own lines: a warning (or
+    worse) as ``warning: <message>`` (``error: ``, ...), information (a run's unit lines)
+    as the bare message. Written through click, so a test's captured stderr gets them."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            message = record.getMessage()
+            if record.levelno >= logging.WARNING:
+                message = f"{record.levelname.lower()}: {message}"
+            click.echo(message, err=True)
+        except Exception:
+            self.handleError(record)
+
+
+def show_library_logs(ctx: click.Context, debug: bool) -> None:
+    """Show the ``ivos_bench`` loggers' records (INFO and up; DEBUG with ``debug``) on
+    stderr until ``ctx`` closes, then restore the logger as it was."""
+    logger = logging.getLogger("ivos_bench")
+    handler, level = StderrLogHandler(), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.DEBUG if debug else logging.INFO)
+
+    def restore() -> None:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+    ctx.call_on_close(restore)
+
+
 class LazyGroup(click.Group):
     """A click group of the core :data:`VERBS` and the plugin verbs, each imported only
     when invoked. A plugin verb that cannot be used is an :class:`IvosError`."""
@@ -86,7 +121,8 @@ class LazyGroup(click.Group):
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ivos-bench")
 @click.option("--debug", is_flag=True, help="Show full tracebacks on errors.")
-def cli(debug: bool) -> None:
+@click.pass_context
+def cli(ctx: click.Context, debug: bool) -> None:
     """ivos-bench: the IVOS dataset toolkit and benchmark harness.
 
     Load VIA annotations and IVOS/DAVIS layouts into one Parquet index, run segmenters
@@ -94,6 +130,7 @@ def cli(debug: bool) -> None:
     in rerun. See `ivos-bench VERB --help` for each verb.
     """
     _state["debug"] = debug
+    show_library_logs(ctx, debug)
 
 
 def main(argv: Sequence[str] | None = None) -> None:

@@ -33,7 +33,7 @@ def index(root: str, output: str, layout: str | None, strict: bool, force: bool,
     sets = load_split_paths(splits_files) if splits_files else None
     start = time.perf_counter()
     info = build_index(root, output, layout=layout, strict=strict, force=force,
-                       split_sets=sets, warn=lambda m: click.echo(f"warning: {m}", err=True))
+                       split_sets=sets)  # warnings: logged, shown by the CLI
     took = time.perf_counter() - start
     c = info.counts
     click.echo(f"{output}: {info.layout} dataset {info.name!r}: {c['sequences']} sequences, "

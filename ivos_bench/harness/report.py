@@ -1,19 +1,26 @@
 """How a run reports its progress: a tqdm bar of frames (units in its description) on a
-terminal, one log line per finished unit otherwise."""
+terminal, one line per finished unit otherwise.
+
+The unit lines are progress, not warnings: without a ``log`` callback they go to the
+``ivos_bench.harness.report`` logger at INFO (shown by the CLI; in a notebook or on a Dask
+worker once logging is configured at INFO, e.g. ``logging.basicConfig(level="INFO")``)."""
 
 from __future__ import annotations
 
-import sys
+import logging
 from collections.abc import Callable
 from typing import Any
 
 from ivos_bench.harness.worker import UnitResult
 from ivos_bench.progress import progress_bar, show_progress
 
+_log = logging.getLogger(__name__)
+
 
 class RunProgress:
-    """``enabled``: None = a bar when stderr is a terminal, log lines otherwise; False =
-    neither (unless ``log`` is given); True = a bar. ``log`` receives the unit lines."""
+    """``enabled``: None = a bar when stderr is a terminal, unit lines otherwise; False =
+    neither (unless ``log`` is given); True = a bar. ``log`` receives the unit lines
+    (default: this module's logger, at INFO)."""
 
     def __init__(self, total_frames: int, total_units: int, enabled: bool | None,
                  log: Callable[[str], None] | None) -> None:
@@ -21,7 +28,7 @@ class RunProgress:
         self.units_done = 0
         tty = show_progress(enabled)
         self.log = log if log is not None else (None if tty or enabled is False else
-                                                lambda m: print(m, file=sys.stderr, flush=True))
+                                                _log.info)
         self.bar: Any = None
         if tty:
             self.bar = progress_bar(total=total_frames, unit="frame", dynamic_ncols=True,

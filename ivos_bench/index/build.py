@@ -10,6 +10,7 @@ previous index as it was).
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -29,9 +30,13 @@ from ivos_bench.layouts.base import LoadedDataset, SequenceSource
 from ivos_bench.progress import progress_bar
 from ivos_bench.version import __version__
 
+_log = logging.getLogger(__name__)
+
 
 class Reporter:
-    """Collects warnings; with ``strict`` the first warning is raised as an IvosError."""
+    """Collects warnings; with ``strict`` the first warning is raised as an IvosError.
+    Each goes to ``sink`` when one is given, else to the ``ivos_bench.index.build``
+    logger at WARNING."""
 
     def __init__(self, strict: bool, sink: Callable[[str], None] | None) -> None:
         self.strict = strict
@@ -44,6 +49,8 @@ class Reporter:
         self.warnings.append(message)
         if self.sink is not None:
             self.sink(message)
+        else:
+            _log.warning("%s", message)
 
 
 class _Tables:
@@ -319,7 +326,8 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
 
     ``layout`` overrides detection; ``strict`` turns warnings into errors; ``force``
     replaces an existing ``out``; ``split_sets`` replaces the built-in split files of the
-    layout; ``warn`` receives each warning line; ``progress`` shows a bar (default: when
+    layout; ``warn`` receives each warning line (default: the ``ivos_bench.index.build``
+    logger, at WARNING); ``progress`` shows a bar (default: when
     stderr is a terminal); ``workers`` processes parse the VIA files (default: the CPU
     count, up to 4, when the annotation files total more than 32 MB; else 1). The result
     does not depend on ``workers``.

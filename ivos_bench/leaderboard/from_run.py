@@ -6,6 +6,7 @@ aggregations of the run's ``scores.parquet``), converted to percent.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +28,8 @@ from ivos_bench.leaderboard.schema import DatasetRef, Entry, SegmenterRef, Sourc
 from ivos_bench.leaderboard.schema import entry_to_dict as _to_dict
 from ivos_bench.leaderboard.store import save_entry
 from ivos_bench.vocab import SCORES
+
+_log = logging.getLogger(__name__)
 
 #: Decimals kept of a percentage (far below any difference that matters).
 DECIMALS = 4
@@ -86,7 +89,8 @@ def add_run(run_dir: str | Path, leaderboard_dir: str | Path, name: str | None =
     splits; scores that miss object-frames. Against the index (``index``, else the one
     run.json names when it exists): a different dataset fingerprint or name, units that
     differ from the claimed protocol's plan, scores that differ from the plan's frames.
-    Without an index those re-checks are skipped (``warn`` is told) unless
+    Without an index those re-checks are skipped (``warn`` is told; default: the
+    ``ivos_bench.leaderboard.from_run`` logger, at WARNING) unless
     ``require_index``. An entry of the same name, dataset and protocol is refused unless
     ``replace``.
     """
@@ -99,9 +103,9 @@ def add_run(run_dir: str | Path, leaderboard_dir: str | Path, name: str | None =
     if idx is None:
         if require_index:
             raise_missing_index(run)
-        if warn is not None:
-            warn(f"{run.path}: the index it names ({run.index_path}) is not here; dataset "
-                 "fingerprint and protocol plan not re-checked (give --index)")
+        (warn or _log.warning)(f"{run.path}: the index it names ({run.index_path}) is not "
+                               "here; dataset fingerprint and protocol plan not re-checked "
+                               "(give --index)")
     else:
         units = plan_of(run, idx)
         check_plan(run, units)

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 from pathlib import Path
 
@@ -140,6 +141,21 @@ def test_warnings_and_strict(tmp_path: Path) -> None:
     with pytest.raises(IvosError, match="--strict"):
         build_index(root, tmp_path / "idx2", strict=True)
     assert not (tmp_path / "idx2").exists()
+
+
+def test_warnings_without_a_callback_go_to_logging(tmp_path: Path,
+                                                   caplog: pytest.LogCaptureFixture) -> None:
+    root = make_raw(tmp_path / "ds")
+    meta = root / "teaching/mug/mug1/translation/indoor/session.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "num_frames": 5}))
+    with caplog.at_level(logging.WARNING, logger="ivos_bench"):
+        build_index(root, tmp_path / "idx")
+        records = [(r.name, r.levelno, r.getMessage()) for r in caplog.records]
+        caplog.clear()
+        build_index(root, tmp_path / "idx", force=True, warn=lambda m: None)
+        assert caplog.records == []  # a callback replaces the logger
+    assert len(records) == 1 and records[0][:2] == ("ivos_bench.index.build", logging.WARNING)
+    assert "num_frames" in records[0][2] and str(meta) in records[0][2]
 
 
 def test_frames_missing_on_disk(tmp_path: Path) -> None:

@@ -87,3 +87,21 @@ def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert code == 1 and "num_frames" in err and "--strict" in err
     code, _, err = run(["index", str(root), "-o", str(tmp_path / "i")], capsys)
     assert code == 0 and err.startswith("warning: ")
+
+
+def test_the_cli_prints_library_warnings_that_reach_logging(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        caplog: pytest.LogCaptureFixture) -> None:
+    import logging
+
+    root = make_raw(tmp_path / "ds")
+    meta = root / "teaching/mug/mug1/translation/indoor/session.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "num_frames": 5}))
+    logger = logging.getLogger("ivos_bench")
+    before = (list(logger.handlers), logger.level)
+    with caplog.at_level(logging.WARNING):
+        code, _, err = run(["index", str(root), "-o", str(tmp_path / "i")], capsys)
+    [record] = [r for r in caplog.records if r.name.startswith("ivos_bench")]
+    assert code == 0 and err.splitlines()[0] == f"warning: {record.getMessage()}"
+    assert "num_frames" in record.getMessage()
+    assert (list(logger.handlers), logger.level) == before  # the CLI's handler is gone

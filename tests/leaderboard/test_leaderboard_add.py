@@ -4,6 +4,7 @@ a good run becomes a measured entry; every refusal rule holds."""
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 from pathlib import Path
 
@@ -112,7 +113,8 @@ def test_partial_selection_is_refused(world: dict[str, Path], tmp_path: Path) ->
         add_run(world["partial"], tmp_path / "lb")
 
 
-def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path) -> None:
+def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path,
+                                        caplog: pytest.LogCaptureFixture) -> None:
     moved = copy_run(world["run"], tmp_path / "moved")
     edit_run_json(moved, dataset__index_path=str(tmp_path / "gone"))
     with pytest.raises(IvosError, match="give --index"):
@@ -120,6 +122,10 @@ def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path) 
     warnings: list[str] = []
     add_run(moved, tmp_path / "lb", warn=warnings.append)
     assert len(warnings) == 1 and "not re-checked" in warnings[0]
+    with caplog.at_level(logging.WARNING, logger="ivos_bench"):
+        add_run(moved, tmp_path / "lb", replace=True)  # no callback: the logger is told
+    assert [(r.name, r.getMessage()) for r in caplog.records] == [
+        ("ivos_bench.leaderboard.from_run", warnings[0])]
     # the internal consistency checks still apply without the index
     lost = copy_run(moved, tmp_path / "lost")
     pd.read_parquet(lost / "scores.parquet").iloc[1:].to_parquet(lost / "scores.parquet")
