@@ -123,6 +123,7 @@ class RunState:
         entry = self.run["units"][part.ordinal]
         for rel, data in part.files:
             self.writer.write(rel, data)
+        self.writer.sync()
         rows = scores_frame(part.scores)
         done = entry.setdefault("sequences_done", [])
         number = len(done)
@@ -140,6 +141,7 @@ class RunState:
         if result.status == "done":
             for rel, data in result.files:
                 self.writer.write(rel, data)
+            self.writer.sync()
             rows = scores_frame([*self.partials.pop(result.ordinal, []), *result.scores])
             write_bytes(self.dir / rf.unit_scores_file(result.ordinal), parquet_bytes(rows))
             self.parts[result.ordinal] = rows
