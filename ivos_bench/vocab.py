@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: The benchmark protocols (their rules: ``splits/protocols-v1.json``, docs/protocols.md).
+#: The benchmark protocols (their rules: ``ivos_bench/data/splits/protocols-v1.json``,
+#: docs/protocols.md).
 PROTOCOLS: tuple[str, ...] = ("hri", "unsupervised", "semi-supervised")
 #: On-disk dataset layouts (docs/data-layout.md); ``ivos_bench.layouts`` loads each.
 LAYOUTS: tuple[str, ...] = ("raw", "release", "davis")

@@ -35,7 +35,8 @@ LAYER = {
     "cli": 7, "__main__": 7,
 }
 #: Imports between different entries of one layer that are part of the design.
-SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("jsonfile", "errors"),
+SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("resources", "atomic"),
+                 ("jsonfile", "errors"),
                  ("segmenter", "vocab"),
                  ("annotations", "masks"), ("index", "layouts"), ("submission", "leaderboard"),
                  ("__init__", "index"), ("__main__", "cli")}

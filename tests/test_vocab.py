@@ -12,6 +12,7 @@ import pytest
 
 from ivos_bench import vocab
 from ivos_bench.cli import VERBS, cli
+from ivos_bench.resources import data_dir
 from ivos_bench.vocab import PROTOCOLS, SCORE_KEYS, SCORES
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -71,7 +72,7 @@ def test_synth_presets_are_the_vocabulary() -> None:
 
 
 def test_shipped_json_schema_lists_every_score_key_with_its_range() -> None:
-    schema = json.loads((ROOT / "leaderboard" / "schema.json").read_text())
+    schema = json.loads((data_dir("leaderboard") / "schema.json").read_text())
     props = schema["properties"]["scores"]["additionalProperties"]["properties"]
     assert tuple(props) == SCORE_KEYS
     for s in SCORES:

@@ -8,8 +8,9 @@ A weights file is a ``torch.save`` dict: ``format`` ("motadapt-weights"), ``kind
 from __future__ import annotations
 
 import io
+from importlib.resources import as_file, files
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 
@@ -17,13 +18,17 @@ from baselines.motadapt.nets import NetConfig, Student, Teacher, build, preset
 from ivos_bench.atomic import write_bytes
 from ivos_bench.errors import InputUnreadable, IvosError
 
+if TYPE_CHECKING:
+    from importlib.resources.abc import Traversable
+
 FORMAT = "motadapt-weights"
-WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 
 
-def bundled_path(kind: str, config: str = "lite") -> Path:
-    """Where the bundled weights of ``kind`` (student/teacher) and ``config`` lie."""
-    return WEIGHTS_DIR / f"{kind}-{config}.pt"
+def bundled_weights(kind: str, config: str = "lite") -> Traversable:
+    """The bundled weights file of ``kind`` (student/teacher) and ``config``, package data
+    of ``baselines.motadapt`` read through :mod:`importlib.resources` (so any install kind,
+    zipped ones included, has it); it may not exist (no bundled weights for ``config``)."""
+    return files("baselines.motadapt").joinpath("weights", f"{kind}-{config}.pt")
 
 
 def to_bytes(net: torch.nn.Module, kind: str, cfg: NetConfig,
@@ -80,10 +85,11 @@ def resolve(kind: str, weights: str, config: str) -> Student | Teacher:
     weights; a network of a config without bundled weights is refused."""
     if weights:
         return load_net(weights, kind)
-    path = bundled_path(kind, config)
-    if not path.is_file():
+    bundled = bundled_weights(kind, config)
+    if not bundled.is_file():
         preset(config)  # unknown config name: ValueError with the choices
         raise IvosError(f"no bundled {kind} weights for config {config!r}: train them with "
                         f"`ivos-bench train {kind} --config {config}` and pass weights=PATH",
-                        file=path)
-    return load_net(path, kind)
+                        file=str(bundled))
+    with as_file(bundled) as path:
+        return load_net(path, kind)

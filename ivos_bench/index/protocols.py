@@ -1,7 +1,7 @@
 """Protocol plans: which frames teach a segmenter and which frames/objects are scored.
 
 ``plan(idx, protocol, selection) -> list[TeachUnit]``; the rules' parameters come from
-``splits/protocols-v1.json`` (docs/protocols.md):
+``ivos_bench/data/splits/protocols-v1.json`` (docs/protocols.md):
 
 - ``hri``: per instance with a teaching sequence in the ``translation`` split, teach on
   its first frames (no masks) of the preferred-illumination one; evaluate every *other*

@@ -1,4 +1,5 @@
-"""Split definition files (``splits/*.json``, docs/protocols.md) and split assignment.
+"""Split definition files (``ivos_bench/data/splits/*.json``, docs/protocols.md) and split
+assignment.
 
 A split file names splits; each split is a rule (or a list of rules, OR) over sequence
 columns: ``{"setting": [...], "transformation": [...], ...}`` (AND across keys, OR within),
@@ -34,7 +35,7 @@ class SplitSet:
 
 
 def builtin_dir() -> Path:
-    """The project's ``splits/`` folder (see :mod:`ivos_bench.resources`)."""
+    """The shipped ``ivos_bench/data/splits/`` folder (see :mod:`ivos_bench.resources`)."""
     from ivos_bench.resources import data_dir
 
     return data_dir("splits")

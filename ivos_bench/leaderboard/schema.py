@@ -1,7 +1,8 @@
 """The leaderboard entry: typed dataclasses, validation of the JSON form, serialisation.
 
-One entry is one JSON file in the leaderboard folder; ``leaderboard/schema.json`` is the
-same schema as a JSON Schema document, and docs/leaderboard.md describes every field.
+One entry is one JSON file in the leaderboard folder;
+``ivos_bench/data/leaderboard/schema.json`` is the same schema as a JSON Schema document,
+and docs/leaderboard.md describes every field.
 Scores are percentages (the paper's scale: 0-100; decays -100..100).
 """
 

@@ -19,6 +19,7 @@ from ivos_bench.evaluate import EvaluationResult
 from ivos_bench.leaderboard.from_run import add_run
 from ivos_bench.leaderboard.ranking import rank
 from ivos_bench.leaderboard.store import load_entries
+from ivos_bench.resources import data_dir
 
 
 @pytest.fixture(scope="module")
@@ -129,7 +130,7 @@ def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path) 
 
 def test_cli_add_show_render(world: dict[str, Path], tmp_path: Path) -> None:
     board = tmp_path / "lb"
-    shutil.copytree(Path(__file__).resolve().parents[2] / "leaderboard", board)
+    shutil.copytree(data_dir("leaderboard"), board)
     runner = CliRunner()
     result = runner.invoke(cli, ["leaderboard", "add", str(world["run"]), "--dir", str(board),
                                  "--name", "All FG"])

@@ -11,8 +11,9 @@ from hypothesis import strategies as st
 from ivos_bench.leaderboard.ranking import rank, rank_table
 from ivos_bench.leaderboard.schema import DatasetRef, Entry, SegmenterRef
 from ivos_bench.leaderboard.store import StoredEntry, entry_id, load_entries
+from ivos_bench.resources import data_dir
 
-BOARD = Path(__file__).resolve().parents[2] / "leaderboard"
+BOARD = data_dir("leaderboard")
 
 
 def make(name: str, scores: dict[str, dict[str, float]], *, dataset: str = "ivos",

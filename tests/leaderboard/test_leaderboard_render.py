@@ -16,8 +16,9 @@ from ivos_bench.leaderboard.ranking import rank
 from ivos_bench.leaderboard.render import format_html, format_markdown, format_terminal, render
 from ivos_bench.leaderboard.schema import entry_from_dict
 from ivos_bench.leaderboard.store import load_entries, save_entry
+from ivos_bench.resources import data_dir
 
-BOARD = Path(__file__).resolve().parents[2] / "leaderboard"
+BOARD = data_dir("leaderboard")
 
 
 def measured(name: str, miou: float, **extra: Any) -> dict[str, Any]:

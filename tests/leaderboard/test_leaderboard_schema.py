@@ -20,10 +20,10 @@ from ivos_bench.leaderboard.schema import (
     read_entry,
 )
 from ivos_bench.leaderboard.store import entry_id, load_entries, save_entry, slug
+from ivos_bench.resources import data_dir
 from ivos_bench.vocab import SCORE_KEYS
 
-REPO = Path(__file__).resolve().parents[2]
-BOARD = REPO / "leaderboard"
+BOARD = data_dir("leaderboard")
 SCHEMA = json.loads((BOARD / "schema.json").read_text())
 
 

@@ -189,10 +189,13 @@ def test_augmented_adaptation_is_seeded_and_keeps_targets_aligned() -> None:
 
 
 def test_bundled_lite_weights_load_and_segment() -> None:
-    from baselines.motadapt.weights import bundled_path, read_weights
+    from importlib.resources import as_file
+
+    from baselines.motadapt.weights import bundled_weights, read_weights
 
     for kind in ("student", "teacher"):
-        meta = read_weights(bundled_path(kind, "lite"))["meta"]
+        with as_file(bundled_weights(kind, "lite")) as path:
+            meta = read_weights(path)["meta"]
         assert meta["seed"] == 0 and meta["threads"] == 1
     frames, _ = clip(2)
     out = Baseline(BaselineConfig(device="cpu")).segment(frames[0])
