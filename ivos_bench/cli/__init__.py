@@ -15,7 +15,6 @@ from collections.abc import Sequence
 
 import click
 
-from ivos_bench import __version__
 from ivos_bench.cli.plugins import load_verb, origin, plugin_verbs, warn_ignored
 from ivos_bench.errors import IvosError
 
@@ -52,6 +51,14 @@ VERBS: dict[str, tuple[str, str]] = {
 _state = {"debug": False}
 
 
+def _print_version(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    if value and not ctx.resilient_parsing:
+        from ivos_bench.version import version_line
+
+        click.echo(version_line())
+        ctx.exit()
+
+
 class LazyGroup(click.Group):
     """A click group of the core :data:`VERBS` and the plugin verbs, each imported only
     when invoked. A plugin verb that cannot be used is an :class:`IvosError`."""
@@ -84,7 +91,9 @@ class LazyGroup(click.Group):
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, prog_name="ivos-bench")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True,
+              callback=_print_version,
+              help="Show the version (and, in a checkout, the git commit) and exit.")
 @click.option("--debug", is_flag=True, help="Show full tracebacks on errors.")
 def cli(debug: bool) -> None:
     """ivos-bench: the IVOS dataset toolkit and benchmark harness.

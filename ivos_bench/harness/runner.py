@@ -33,6 +33,7 @@ from ivos_bench.harness.report import RunProgress
 from ivos_bench.harness.run_state import RunState, now_utc
 from ivos_bench.harness.worker import UnitTask
 from ivos_bench.index.selection import Selection
+from ivos_bench.version import git_commit
 from ivos_bench.vocab import EXECUTORS, PROTOCOLS
 
 #: run.json fields that must agree for ``--resume``.
@@ -208,6 +209,7 @@ def _new_record(request: _Request, idx: Any, index: Path, sel: Selection, seed: 
     return {
         "schema": rf.RUN_SCHEMA, "schema_version": rf.RUN_SCHEMA_VERSION, "status": "running",
         "created_utc": now_utc(), "updated_utc": now_utc(), "ivos_bench_version": __version__,
+        "ivos_bench_commit": git_commit(),
         "segmenter": {"spec": request.spec, "name": request.name, "class": resolved.class_path,
                       "description": cls.description, "is_oracle": bool(cls.is_oracle),
                       "source": resolved.source, "source_sha256": resolved.source_sha256,

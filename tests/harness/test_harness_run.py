@@ -10,10 +10,12 @@ import pandas as pd
 import pytest
 from harness_data import plugin
 
+import ivos_bench
 from ivos_bench import open_index
 from ivos_bench.errors import IvosError
 from ivos_bench.harness import run_segmenter
 from ivos_bench.masks import read_label_png
+from ivos_bench.version import git_commit
 
 TASK = "Tasks/pouring/task1"
 
@@ -54,6 +56,8 @@ def test_oracle_hri_run_dir_layout_scores_and_run_json(release_index: Path, tmp_
     assert run["sequences"][TASK] == {"units": [0, 1], "status": "done", "frames": 6}
     assert run["summary"]["frames_scored"] == 24 and run["failures"] == []
     assert {"python", "platform", "cpu_count", "torch"} <= set(run["environment"])
+    assert run["ivos_bench_version"] == ivos_bench.__version__
+    assert run["ivos_bench_commit"] == git_commit()  # this checkout's commit, or None
     assert not list(out.glob("units/*/staging"))  # merge inputs dropped once complete
 
 
