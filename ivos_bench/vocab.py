@@ -28,6 +28,9 @@ VIA_FORMATS: tuple[str, ...] = ("json", "csv")
 SYNTH_PRESETS: tuple[str, ...] = ("tiny", "small", "medium", "full")
 #: The presets ``ivos-bench demo`` offers (``full`` takes hours on a laptop).
 DEMO_PRESETS: tuple[str, ...] = ("tiny", "small", "medium")
+#: Which entries ``leaderboard show|render`` read (``ivos_bench.leaderboard.folders``): the
+#: shipped ones merged with the user's folder, only the shipped ones, only the folder's.
+LEADERBOARD_ENTRIES: tuple[str, ...] = ("all", "shipped", "folder")
 
 #: Metric families: which aggregation computes a score (``ivos_bench.evaluate.aggregate``).
 DAVIS, IVOS, FBMS = "davis", "ivos", "fbms"

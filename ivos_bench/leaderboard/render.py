@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ivos_bench.atomic import write_text
 from ivos_bench.leaderboard.ranking import Row, Table, rank
-from ivos_bench.leaderboard.store import load_entries
+from ivos_bench.leaderboard.store import StoredEntry, load_entries
 from ivos_bench.vocab import LOWER_IS_BETTER
 
 DERIVED_MARK = "*"
@@ -255,7 +255,17 @@ def render(leaderboard_dir: str | Path, out_dir: str | Path, *,
            split: str | Sequence[str] | None = None) -> list[Path]:
     """Write ``out_dir/leaderboard.md`` and ``out_dir/index.html`` for the entries of
     ``leaderboard_dir`` (optionally filtered) and return the two paths."""
-    tables = rank(load_entries(leaderboard_dir), dataset=dataset, protocol=protocol, split=split)
+    return render_entries(load_entries(leaderboard_dir), out_dir, dataset=dataset,
+                          protocol=protocol, split=split)
+
+
+def render_entries(entries: Sequence[StoredEntry], out_dir: str | Path, *,
+                   dataset: str | Sequence[str] | None = None,
+                   protocol: str | Sequence[str] | None = None,
+                   split: str | Sequence[str] | None = None) -> list[Path]:
+    """:func:`render` for entries already loaded (e.g. the merged shipped and user
+    entries of :func:`ivos_bench.leaderboard.folders.load_board`)."""
+    tables = rank(list(entries), dataset=dataset, protocol=protocol, split=split)
     out = Path(out_dir)
     md, page = out / "leaderboard.md", out / "index.html"
     write_text(md, format_markdown(tables))

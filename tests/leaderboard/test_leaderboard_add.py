@@ -4,7 +4,6 @@ a good run becomes a measured entry; every refusal rule holds."""
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -19,7 +18,6 @@ from ivos_bench.evaluate import EvaluationResult
 from ivos_bench.leaderboard.from_run import add_run
 from ivos_bench.leaderboard.ranking import rank
 from ivos_bench.leaderboard.store import load_entries
-from ivos_bench.resources import data_dir
 
 
 @pytest.fixture(scope="module")
@@ -129,8 +127,7 @@ def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path) 
 
 
 def test_cli_add_show_render(world: dict[str, Path], tmp_path: Path) -> None:
-    board = tmp_path / "lb"
-    shutil.copytree(data_dir("leaderboard"), board)
+    board = tmp_path / "lb"  # add creates it
     runner = CliRunner()
     result = runner.invoke(cli, ["leaderboard", "add", str(world["run"]), "--dir", str(board),
                                  "--name", "All FG"])
@@ -154,3 +151,10 @@ def test_cli_add_show_render(world: dict[str, Path], tmp_path: Path) -> None:
     assert "All FG" in (tmp_path / "site" / "index.html").read_text()
     none = runner.invoke(cli, ["leaderboard", "show", "--dir", str(board), "--dataset", "nope"])
     assert none.exit_code == 1 and "no entries" in none.output
+    # without --dir, add writes to $IVOS_BENCH_LEADERBOARD, which show then merges
+    env = {"IVOS_BENCH_LEADERBOARD": str(tmp_path / "env-lb")}
+    added = runner.invoke(cli, ["leaderboard", "add", str(world["motion"])], env=env)
+    assert added.exit_code == 0, added.output
+    assert [p.parent for p in (tmp_path / "env-lb").glob("*.json")] == [tmp_path / "env-lb"]
+    shown = runner.invoke(cli, ["leaderboard", "show", "--dataset", "tiny-raw"], env=env)
+    assert shown.exit_code == 0 and "motion" in shown.output and "All FG" not in shown.output
