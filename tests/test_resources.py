@@ -3,6 +3,7 @@ kind, a zipped one included; the platform's user folders are where the docs say.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -81,3 +82,35 @@ def test_user_folders_follow_the_platform(tmp_path: Path, monkeypatch: pytest.Mo
     monkeypatch.setenv("LOCALAPPDATA", str(tmp_path / "local"))
     assert resources.user_data_dir() == tmp_path / "local" / "ivos-bench"
     assert resources.user_cache_dir() == tmp_path / "local" / "ivos-bench" / "Cache"
+
+
+def test_info_paths_names_where_each_thing_is_read(tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    from cli_main import run_main
+
+    from ivos_bench.version import git_commit
+
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.setenv("IVOS_BENCH_LEADERBOARD", str(tmp_path / "mine"))
+    monkeypatch.delenv("IVOS_BENCH_CACHE", raising=False)
+    code, out, err = run_main(["info", "--paths", "--json"], capsys)
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["version"]["path"] == ivos_bench.__version__
+    assert got["commit"]["path"] == git_commit()
+    assert got["package"]["path"] == str(PACKAGE)
+    assert got["shipped splits"] == {"path": str(PACKAGE / "data" / "splits"),
+                                     "source": "package data", "exists": True}
+    assert got["user leaderboard"] == {"path": str(tmp_path / "mine"),
+                                       "source": "$IVOS_BENCH_LEADERBOARD", "exists": False}
+    assert got["cache"]["path"] == str(tmp_path / "cache" / "ivos-bench")
+    code, out, _ = run_main(["info", "--paths"], capsys)
+    assert code == 0
+    assert f"user leaderboard     {tmp_path / 'mine'}  ($IVOS_BENCH_LEADERBOARD, not created" in out
+    assert "shipped leaderboard" in out
+    assert run_main(["info", "--paths", str(tmp_path)], capsys)[0] == 2
+    code, _, err = run_main(["info"], capsys)
+    assert code == 2 and "Missing argument 'INDEX' (or give --paths)" in err
