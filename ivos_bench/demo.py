@@ -39,10 +39,11 @@ def default_demo_dir() -> Path:
 
 
 def shipped_leaderboard_dir() -> Path:
-    """The shipped ``leaderboard/`` folder (the paper's reported entries)."""
-    from ivos_bench.resources import data_dir
+    """The shipped leaderboard entries (the paper's reported entries among them):
+    :func:`ivos_bench.leaderboard.folders.shipped_leaderboard_dir`."""
+    from ivos_bench.leaderboard.folders import shipped_leaderboard_dir as shipped
 
-    return data_dir("leaderboard")
+    return shipped()
 
 
 @dataclass
