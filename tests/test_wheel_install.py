@@ -10,7 +10,7 @@ same venv then serves a ``pip install --user`` of the wheel into a temporary
 
 It skips, saying why, when the environment cannot be built here (no venv/ensurepip, no
 setuptools to build with and no network, no local CPU torch wheel, dependencies that
-cannot be found); a failure of the installed package itself fails. About 4 minutes on
+cannot be found); a failure of the installed package itself fails. About 5 minutes on
 2 cores, most of it installing the dependencies.
 """
 
