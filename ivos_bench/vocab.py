@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: The benchmark protocols (their rules: ``splits/protocols-v1.json``, docs/protocols.md).
+#: The benchmark protocols (their rules: ``ivos_bench/data/splits/protocols-v1.json``,
+#: docs/protocols.md).
 PROTOCOLS: tuple[str, ...] = ("hri", "unsupervised", "semi-supervised")
 #: On-disk dataset layouts (docs/data-layout.md); ``ivos_bench.layouts`` loads each.
 LAYOUTS: tuple[str, ...] = ("raw", "release", "davis")
@@ -27,6 +28,9 @@ VIA_FORMATS: tuple[str, ...] = ("json", "csv")
 SYNTH_PRESETS: tuple[str, ...] = ("tiny", "small", "medium", "full")
 #: The presets ``ivos-bench demo`` offers (``full`` takes hours on a laptop).
 DEMO_PRESETS: tuple[str, ...] = ("tiny", "small", "medium")
+#: Which entries ``leaderboard show|render`` read (``ivos_bench.leaderboard.folders``): the
+#: shipped ones merged with the user's folder, only the shipped ones, only the folder's.
+LEADERBOARD_ENTRIES: tuple[str, ...] = ("all", "shipped", "folder")
 
 #: Metric families: which aggregation computes a score (``ivos_bench.evaluate.aggregate``).
 DAVIS, IVOS, FBMS = "davis", "ivos", "fbms"

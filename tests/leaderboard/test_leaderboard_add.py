@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import logging
-import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -134,8 +133,7 @@ def test_without_index_warns_or_refuses(world: dict[str, Path], tmp_path: Path,
 
 
 def test_cli_add_show_render(world: dict[str, Path], tmp_path: Path) -> None:
-    board = tmp_path / "lb"
-    shutil.copytree(Path(__file__).resolve().parents[2] / "leaderboard", board)
+    board = tmp_path / "lb"  # add creates it
     runner = CliRunner()
     result = runner.invoke(cli, ["leaderboard", "add", str(world["run"]), "--dir", str(board),
                                  "--name", "All FG"])
@@ -159,3 +157,10 @@ def test_cli_add_show_render(world: dict[str, Path], tmp_path: Path) -> None:
     assert "All FG" in (tmp_path / "site" / "index.html").read_text()
     none = runner.invoke(cli, ["leaderboard", "show", "--dir", str(board), "--dataset", "nope"])
     assert none.exit_code == 1 and "no entries" in none.output
+    # without --dir, add writes to $IVOS_BENCH_LEADERBOARD, which show then merges
+    env = {"IVOS_BENCH_LEADERBOARD": str(tmp_path / "env-lb")}
+    added = runner.invoke(cli, ["leaderboard", "add", str(world["motion"])], env=env)
+    assert added.exit_code == 0, added.output
+    assert [p.parent for p in (tmp_path / "env-lb").glob("*.json")] == [tmp_path / "env-lb"]
+    shown = runner.invoke(cli, ["leaderboard", "show", "--dataset", "tiny-raw"], env=env)
+    assert shown.exit_code == 0 and "motion" in shown.output and "All FG" not in shown.output
