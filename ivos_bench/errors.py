@@ -7,8 +7,8 @@ exits non-zero; only ``--debug`` shows a traceback.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
-from pathlib import Path
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,7 @@ class IvosError(Exception):
     exit_code: int = 1
 
     def __init__(self, message: str, location: Location | None = None, *,
-                 file: str | Path | None = None, line: int | None = None,
+                 file: str | os.PathLike[str] | object | None = None, line: int | None = None,
                  column: int | None = None, frame: str | int | None = None,
                  region: int | str | None = None) -> None:
         if location is None and any(v is not None for v in (file, line, column, frame, region)):

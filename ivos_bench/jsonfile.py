@@ -4,16 +4,16 @@ located errors: one place for the read, decode and "must be an object" checks.""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 
-def read_json_object(path: str | Path) -> dict[str, Any]:
+def read_json_object(path: str | AnyPath) -> dict[str, Any]:
     """The JSON object in ``path``. Unreadable file or invalid JSON: InputUnreadable naming
     the file (and line, column); valid JSON that is not an object: IvosError."""
-    path = Path(path)
+    path = as_path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:

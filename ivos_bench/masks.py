@@ -18,6 +18,7 @@ from ivos_bench.atomic import write_bytes
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.png import davis_palette as davis_palette  # part of this module's API
 from ivos_bench.png import encode_grey_png, encode_label_png, fast_decode
+from ivos_bench.storage import AnyPath, as_path
 
 
 def read_label_png(path: str | Path) -> np.ndarray:
@@ -125,15 +126,15 @@ def rle_decode(rle: dict[str, Any], h: int, w: int) -> np.ndarray:
     return np.asarray(out, dtype=bool)
 
 
-def read_region_values(path: str | Path) -> np.ndarray:
+def read_region_values(path: str | AnyPath) -> np.ndarray:
     """int64 (H, W) region codes of a ground-truth image with one grey value or colour per
     region (FBMS ``GroundTruth/*.pgm|*.ppm``, any image Pillow reads): a greyscale image
     gives its values (8 or 16 bit), a colour image ``red * 65536 + green * 256 + blue``
     (the code FBMS's ``Def.dat`` names regions by). Unreadable files raise InputUnreadable,
     other modes (palette, alpha) IvosError."""
-    path = Path(path)
+    path = as_path(path)
     try:
-        with Image.open(path) as im:
+        with Image.open(path if isinstance(path, Path) else path.open("rb")) as im:
             im.load()
             mode = im.mode
             if mode in ("L", "I", "I;16", "I;16B", "I;16L"):

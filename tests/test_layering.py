@@ -26,6 +26,7 @@ PACKAGES = ("ivos_bench", "baselines")
 LAYER = {
     "errors": 0, "atomic": 0, "segmenter": 0, "resources": 0, "jsonfile": 0, "version": 0,
     "vocab": 0, "png": 0, "progress": 0, "naming": 0, "parallel": 0, "jpeg_header": 0,
+    "storage": 0,
     "annotations": 1, "masks": 1, "trajectory": 1, "metrics": 1, "run_folder": 1,
     "layouts": 2, "index": 2, "__init__": 2,
     "evaluate": 3,
@@ -35,7 +36,8 @@ LAYER = {
     "cli": 7, "__main__": 7,
 }
 #: Imports between different entries of one layer that are part of the design.
-SAME_LAYER_OK = {("atomic", "errors"), ("resources", "errors"), ("resources", "atomic"),
+SAME_LAYER_OK = {("atomic", "errors"), ("storage", "errors"), ("storage", "atomic"),
+                 ("jsonfile", "storage"), ("resources", "errors"), ("resources", "atomic"),
                  ("jsonfile", "errors"),
                  ("segmenter", "vocab"),
                  ("annotations", "masks"), ("index", "layouts"), ("submission", "leaderboard"),

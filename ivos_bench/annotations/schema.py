@@ -12,7 +12,6 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from ivos_bench.errors import IvosError
@@ -43,7 +42,7 @@ OPTION_TYPES = ("checkbox", "radio", "dropdown", "image")
 
 
 def parse_attribute_map(spec: str | Mapping[str, Any] | None, *, what: str = "--attribute-map",
-                        file: str | Path | None = None) -> dict[str, str]:
+                        file: object | None = None) -> dict[str, str]:
     """An attribute map, IVOS field -> the VIA region attribute it is read from, from the
     CLI form ``"category=class,instance=object_id,role=kind"`` or a dataset.json object
     ``{"category": "class", ...}``; None or empty: ``{}`` (every field its own name).
@@ -82,7 +81,7 @@ def parse_attribute_map(spec: str | Mapping[str, Any] | None, *, what: str = "--
 
 
 def check_attribute_map(amap: dict[str, str], *, what: str = "--attribute-map",
-                        file: str | Path | None = None) -> dict[str, str]:
+                        file: object | None = None) -> dict[str, str]:
     """``amap`` itself when no two IVOS fields read the same attribute; else IvosError."""
     names = field_names(amap)
     for i, n in enumerate(names):

@@ -14,7 +14,6 @@ import re
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,6 +30,7 @@ from ivos_bench.annotations.polygon_facts import (
 from ivos_bench.annotations.schema import CATEGORIES, IVOS_FIELDS, defs_from_schema, field_names
 from ivos_bench.annotations.via_read import ReadIssue, parse_via
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath
 
 _INSTANCE_RE = re.compile(r"^([a-z_]+?)(\d+)$")
 #: ``schema`` values of :func:`check_via_file`: when the IVOS attribute checks run.
@@ -74,7 +74,7 @@ class Report:
     def __init__(self) -> None:
         self.problems: list[Problem] = []
 
-    def add(self, severity: str, code: str, message: str, file: str | Path | None = None,
+    def add(self, severity: str, code: str, message: str, file: object | None = None,
             frame: str | None = None, region: int | None = None, line: int | None = None,
             column: int | None = None) -> None:
         """Record one problem."""
@@ -82,7 +82,7 @@ class Report:
                                      None if file is None else str(file), frame, region, line,
                                      column))
 
-    def add_error(self, exc: IvosError, code: str, file: str | Path) -> None:
+    def add_error(self, exc: IvosError, code: str, file: object) -> None:
         """Record ``exc`` as an error in ``file``, with the line and column it names."""
         loc = exc.location
         self.add("error", code, exc.message, file, None, None, loc.line if loc else None,
@@ -236,13 +236,13 @@ def _shape_key(r: Region) -> tuple[Any, ...]:
 # ---------------------------------------------------------------- one VIA file
 
 
-def _issues_to_problems(rep: Report, path: Path, issues: Iterable[ReadIssue]) -> None:
+def _issues_to_problems(rep: Report, path: AnyPath, issues: Iterable[ReadIssue]) -> None:
     for i in issues:
         code = i.code or ("not-finite" if "not finite" in i.message else "malformed")
         rep.add(i.severity, code, i.message, path, i.frame, i.region, i.line, i.column)
 
 
-def _read(rep: Report, path: Path, fps: float | None,
+def _read(rep: Report, path: AnyPath, fps: float | None,
           attribute_map: dict[str, str] | None) -> ViaProject | None:
     issues: list[ReadIssue] = []
     try:
@@ -269,7 +269,7 @@ def _frame_name(r: Region, frames: list[str] | None) -> str:
     return r.file
 
 
-def _check_project(rep: Report, path: Path, project: ViaProject,
+def _check_project(rep: Report, path: AnyPath, project: ViaProject,
                    frames: list[str] | None, sizes: dict[str, tuple[int, int]] | None,
                    default_size: tuple[int, int] | None,
                    fields: tuple[str, str, str] | None) -> None:
@@ -323,7 +323,7 @@ def _check_project(rep: Report, path: Path, project: ViaProject,
         _check_gaps(rep, path, sorted(annotated), frames)
 
 
-def _check_gaps(rep: Report, path: Path, annotated: list[int], frames: list[str]) -> None:
+def _check_gaps(rep: Report, path: AnyPath, annotated: list[int], frames: list[str]) -> None:
     """Warn where consecutive annotated frames are further apart than the usual step."""
     if len(annotated) < 3:
         return
@@ -341,7 +341,7 @@ def _check_gaps(rep: Report, path: Path, annotated: list[int], frames: list[str]
 # ---------------------------------------------------------------- entry point
 
 
-def _check_instances(rep: Report, path: Path, project: ViaProject, frames: list[str] | None,
+def _check_instances(rep: Report, path: AnyPath, project: ViaProject, frames: list[str] | None,
                      instance: str) -> None:
     for r in project.regions:
         if r.role == "object" and r.instance is not None and r.instance != instance:
@@ -362,7 +362,7 @@ def uses_ivos_schema(project: ViaProject, fields: tuple[str, str, str] = IVOS_FI
     return any(not names.isdisjoint(r.attributes) for r in project.regions)
 
 
-def check_via_file(path: Path, *, frames: list[str] | None = None,
+def check_via_file(path: AnyPath, *, frames: list[str] | None = None,
                    sizes: dict[str, tuple[int, int]] | None = None,
                    session: SessionInfo | None = None, schema: str = "auto",
                    attribute_map: dict[str, str] | None = None) -> list[Problem]:

@@ -24,7 +24,6 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -43,6 +42,7 @@ from ivos_bench.annotations.model import (
     is_url,
 )
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 CSV12_COLUMNS = ("filename", "file_size", "file_attributes", "region_count", "region_id",
                  "region_shape_attributes", "region_attributes")
@@ -704,7 +704,7 @@ def _csv3(ctx: _Ctx, records: list[tuple[int, list[str]]], comments: list[tuple[
 # ---------------------------------------------------------------- entry points
 
 
-def read_file_bytes(path: Path) -> bytes:
+def read_file_bytes(path: AnyPath) -> bytes:
     """The bytes of a VIA file; :class:`InputUnreadable` naming it when it cannot be read."""
     try:
         return path.read_bytes()
@@ -716,7 +716,7 @@ def read_file_bytes(path: Path) -> bytes:
         raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from None
 
 
-def _decode(path: Path, data: bytes | None = None) -> str:
+def _decode(path: AnyPath, data: bytes | None = None) -> str:
     if data is None:
         data = read_file_bytes(path)
     try:
@@ -736,7 +736,7 @@ def _json_kind(d: dict[str, Any]) -> str:
     return "unknown"
 
 
-def parse_via(path: str | Path, fps: float | None = None,
+def parse_via(path: str | AnyPath, fps: float | None = None,
               issues: list[ReadIssue] | None = None, text: str | None = None, *,
               warnings: list[ReadIssue] | None = None,
               attribute_map: Mapping[str, str] | None = None,
@@ -747,7 +747,7 @@ def parse_via(path: str | Path, fps: float | None = None,
     ``via-quirk``) to ``warnings`` when given. ``attribute_map``: IVOS
     field -> the region attribute it is read from (:func:`~ivos_bench.annotations.schema.
     parse_attribute_map`; fields not in it: their own name)."""
-    path = Path(path)
+    path = as_path(path)
     ctx = _Ctx(str(path), issues, warnings, attribute_map)
     if text is None:
         text = _decode(path, data)
@@ -756,7 +756,7 @@ def parse_via(path: str | Path, fps: float | None = None,
     return project
 
 
-def _parse(ctx: _Ctx, path: Path, text: str, fps: float | None) -> ViaProject:
+def _parse(ctx: _Ctx, path: AnyPath, text: str, fps: float | None) -> ViaProject:
     stripped = text.lstrip()
     if not stripped:
         raise InputUnreadable("empty file, not a VIA file", file=path)
@@ -793,7 +793,7 @@ def _parse(ctx: _Ctx, path: Path, text: str, fps: float | None) -> ViaProject:
     return _read_csv(ctx, text, fps)
 
 
-def read_via(path: str | Path, fps: float | None = None, *,
+def read_via(path: str | AnyPath, fps: float | None = None, *,
              warnings: list[ReadIssue] | None = None,
              attribute_map: Mapping[str, str] | None = None,
              data: bytes | None = None) -> ViaProject:

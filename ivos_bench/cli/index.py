@@ -6,6 +6,7 @@ import time
 
 import click
 
+from ivos_bench.cli.options import storage_options
 from ivos_bench.vocab import LAYOUTS
 
 
@@ -27,10 +28,14 @@ from ivos_bench.vocab import LAYOUTS
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes parsing the annotation files (default: the CPU count, up to "
               "4, when they total more than 32 MB, else 1). The index does not depend on it.")
+@storage_options
 def index(root: str, output: str, layout: str | None, strict: bool, force: bool,
           splits_files: tuple[str, ...], attribute_map: str | None,
           workers: int | None) -> None:
-    """Index the dataset at ROOT (IVOS raw, IVOS release or DAVIS) into INDEX.
+    """Index the dataset at ROOT (IVOS raw, IVOS release, DAVIS or FBMS) into INDEX.
+
+    ROOT and INDEX are folders or URIs (s3://bucket/ivos, gs://..., az://...;
+    docs/distributed.md): files are read one by one as needed, never the whole dataset.
 
     Writes meta/info.json and the Parquet tables of docs/index-schema.md. Warnings go
     to stderr; re-indexing an unchanged dataset gives byte-identical files.

@@ -1,4 +1,5 @@
-"""Shared click options: the selection language (docs/protocols.md) for every verb.
+"""Shared click options: the selection language (docs/protocols.md) for every verb, and
+the storage options of verbs whose paths may be URIs (:func:`storage_options`).
 
 Usage::
 
@@ -19,6 +20,7 @@ from typing import Any, TypeVar
 
 import click
 
+from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import KEYS, Selection
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -45,6 +47,41 @@ def selection_options(func: F) -> F:
     for key in reversed(KEYS):
         func = click.option(f"--{key}", f"sel_{key}", multiple=True, metavar="VALUE",
                             help=_HELP[key] + " Repeatable.")(func)
+    return func
+
+
+def _set_storage_options(ctx: click.Context, param: click.Parameter,
+                         values: tuple[str, ...]) -> None:
+    from ivos_bench.storage import configure, parse_storage_option
+
+    try:
+        configure(dict(parse_storage_option(v) for v in values))
+    except IvosError as exc:
+        raise click.BadParameter(exc.message, ctx=ctx, param=param) from None
+
+
+def _set_storage_cache(ctx: click.Context, param: click.Parameter, value: str | None) -> None:
+    if value is not None:
+        from ivos_bench.storage import configure
+
+        configure(cache_dir=value)
+
+
+def storage_options(func: F) -> F:
+    """Add ``--storage-option KEY=VALUE`` (repeatable) and ``--storage-cache DIR`` to a
+    command whose paths may be URIs (``s3://``, ``gs://``, ``az://``, ``memory://``;
+    docs/distributed.md). They configure :mod:`ivos_bench.storage` for the command and
+    take no argument of their own."""
+    func = click.option("--storage-cache", type=click.Path(file_okay=False), default=None,
+                        expose_value=False, callback=_set_storage_cache, metavar="DIR",
+                        help="Keep a local copy of each file read from a store in DIR "
+                        "(read once, reused by later commands).")(func)
+    func = click.option("--storage-option", multiple=True, metavar="KEY=VALUE",
+                        expose_value=False, callback=_set_storage_options,
+                        help="Keyword of the store's fsspec filesystem for every URI of "
+                        "the command, e.g. endpoint_url=http://localhost:9000 or anon=true "
+                        "(repeatable; JSON values are parsed). Credentials: prefer the "
+                        "environment or the store's own config files.")(func)
     return func
 
 

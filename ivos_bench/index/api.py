@@ -8,6 +8,7 @@ DataFrames whose missing values are ``None``.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.index.lookup import Grouped
 from ivos_bench.index.schema import TABLES, IndexInfo, check_provenance
 from ivos_bench.index.selection import KEYS, Selection, sequence_mask
+from ivos_bench.storage import AnyPath, arrow_filesystem, as_path
 
 VOID = 255
 
@@ -37,10 +39,10 @@ class Index:
     """An opened index. ``path`` the index folder, ``root`` the dataset folder, ``info``
     its :class:`IndexInfo`."""
 
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+    def __init__(self, path: str | AnyPath) -> None:
+        self.path: AnyPath = as_path(path)
         self.info = IndexInfo.read(self.path)
-        self.root = Path(self.info.root)
+        self.root: AnyPath = as_path(self.info.root)
         self._tables: dict[str, pd.DataFrame] = {}
         self._extra_splits: dict[tuple[str, ...], pd.DataFrame] = {}
         self._fast: dict[Any, Any] = {}  # derived per-sequence lookups (see _cached)
@@ -53,11 +55,12 @@ class Index:
         import pyarrow.parquet as pq
 
         path = self.path / f"{name}.parquet"
+        fs, where = arrow_filesystem(path)
         if not path.is_file():
             raise IvosError(f"index is incomplete: {name}.parquet is missing (rebuild "
                             "it with `ivos-bench index --force`)", file=self.path)
         try:
-            metadata = pq.read_schema(path).metadata
+            metadata = pq.read_schema(where, filesystem=fs).metadata
         except (OSError, ValueError) as exc:
             raise InputUnreadable(f"cannot read the table: {exc}", file=path) from exc
         check_provenance(path, name, metadata, self.info)
@@ -71,8 +74,9 @@ class Index:
             import pyarrow.parquet as pq
 
             path = self.path / f"{name}.parquet"
+            fs, where = arrow_filesystem(path)
             try:
-                t = pq.read_table(path)
+                t = pq.read_table(where, filesystem=fs)
             except (OSError, ValueError) as exc:
                 raise InputUnreadable(f"cannot read the table: {exc}", file=path) from exc
             want = TABLES[name]
@@ -227,7 +231,15 @@ class Index:
         pos = self._frame_position(seq, frame)
         path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][pos]
         rgb = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10: decoded as RGB
-        img = cv2.imread(str(path), cv2.IMREAD_COLOR if rgb is None else rgb)
+        flag = cv2.IMREAD_COLOR if rgb is None else rgb
+        if isinstance(path, Path):
+            img = cv2.imread(str(path), flag)
+        else:
+            try:
+                data = path.read_bytes()
+            except OSError as exc:
+                raise InputUnreadable(f"cannot read the frame image: {exc}", file=path) from exc
+            img = cv2.imdecode(np.frombuffer(data, np.uint8), flag)
         if img is None:
             raise InputUnreadable("cannot read the frame image", file=path)
         if rgb is None:
@@ -302,11 +314,12 @@ class Index:
             arr = read_region_values(path)
         else:
             try:
-                fast = fast_decode(path.read_bytes())  # None: not 8-bit grey/palette
+                data = path.read_bytes()
+                fast = fast_decode(data)  # None: not 8-bit grey/palette
                 if fast is not None:
                     arr = fast
                 else:
-                    with Image.open(path) as im:
+                    with Image.open(io.BytesIO(data)) as im:
                         arr = np.asarray(im)
             except OSError as exc:
                 raise InputUnreadable(f"cannot read the mask: {exc}", file=path) from exc
@@ -376,6 +389,6 @@ def _params(text: Any) -> dict[str, Any]:
     return out
 
 
-def open_index(path: str | Path) -> Index:
+def open_index(path: str | AnyPath) -> Index:
     """Open an index folder written by ``ivos-bench index``."""
     return Index(path)

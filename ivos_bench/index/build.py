@@ -11,6 +11,7 @@ build leaves the previous index as it was).
 
 from __future__ import annotations
 
+import io
 import json
 import logging
 from collections.abc import Callable, Iterator
@@ -23,7 +24,6 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ivos_bench.annotations.schema import merge_attribute_maps
-from ivos_bench.atomic import atomic_dir, write_text
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.index.fingerprint import Fingerprint
 from ivos_bench.index.regions import ParsedRegions, parse_regions, parse_regions_job
@@ -36,11 +36,21 @@ from ivos_bench.index.schema import (
     with_provenance,
 )
 from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
+from ivos_bench.jpeg_header import HEAD_BYTES, jpeg_size
 from ivos_bench.layouts import load_layout
 from ivos_bench.layouts.base import LoadedDataset, SequenceSource
 from ivos_bench.masks import read_region_values
 from ivos_bench.parallel import process_map, start_forkserver
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import (
+    AnyPath,
+    StorePath,
+    as_path,
+    output_dir,
+    relative,
+    write_bytes,
+    write_text,
+)
 from ivos_bench.version import __version__
 
 _log = logging.getLogger(__name__)
@@ -113,23 +123,38 @@ class _Tables:
         return t.take(order)
 
 
-def _image_size(path: Path) -> tuple[int, int]:
-    """(width, height) from the image header only."""
+def _image_size(path: AnyPath, data: bytes | None = None) -> tuple[int, int]:
+    """(width, height) from the image header only (``data``: the file's bytes when read
+    already; in a store: one ranged read of the first bytes where the JPEG frame header
+    is there, else the whole file)."""
     from PIL import Image, UnidentifiedImageError
 
+    if data is not None:
+        source: Any = io.BytesIO(data)
+    elif isinstance(path, StorePath):
+        try:
+            size = jpeg_size(path.read_range(0, HEAD_BYTES))
+            if size is not None:
+                return size
+            source = io.BytesIO(path.read_bytes())
+        except OSError as exc:
+            raise InputUnreadable(f"cannot read the image header: {exc}", file=path) from exc
+    else:
+        source = path
     try:
-        with Image.open(path) as im:
+        with Image.open(source) as im:
             return int(im.size[0]), int(im.size[1])
     except (OSError, UnidentifiedImageError) as exc:
         raise InputUnreadable(f"cannot read the image header: {exc}", file=path) from exc
 
 
-def _read_mask(path: Path) -> tuple[np.ndarray, str]:
-    """Pixel values of a mask PNG (palette indices, not colours) and the PIL mode."""
+def _read_mask(path: AnyPath, data: bytes) -> tuple[np.ndarray, str]:
+    """Pixel values of a mask PNG (its bytes ``data``; palette indices, not colours) and
+    the PIL mode."""
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(path) as im:
+        with Image.open(io.BytesIO(data)) as im:
             mode = im.mode
             if mode not in ("P", "L", "1", "I", "I;16"):
                 raise IvosError(f"mask must be an indexed or grayscale PNG, not mode {mode}",
@@ -154,8 +179,8 @@ class _Builder:
             self.fp.line("attribute_map", json.dumps(attribute_map, sort_keys=True))
         self.seq_rows: list[dict[str, Any]] = []
 
-    def rel(self, p: Path) -> str:
-        return p.relative_to(self.root).as_posix()
+    def rel(self, p: AnyPath) -> str:
+        return relative(p, self.root)
 
     # -- frames -------------------------------------------------------------------------
     def _size(self, s: SequenceSource) -> tuple[int | None, int | None]:
@@ -232,14 +257,14 @@ class _Builder:
             data = m.read_bytes()
             self.fp.file("mask", m, data)
             if s.mask_kind == "binary":
-                mw, mh = _image_size(m)
+                mw, mh = _image_size(m, data)
                 present = [255]
             elif s.mask_kind == "fbms":  # region codes: grey values or packed RGB
                 codes = read_region_values(m)
                 mh, mw = codes.shape
                 present = [int(v) for v in np.unique(codes)]
             else:
-                arr, mode = _read_mask(m)
+                arr, mode = _read_mask(m, data)
                 mh, mw = arr.shape[:2]
                 present = [int(v) for v in np.unique(arr) if v != 0]
                 grey_binary &= mode != "P" and set(present) <= {255}
@@ -360,15 +385,25 @@ def _parsed_regions(seqs: list[SequenceSource], workers: int | None,
     the CPU count up to 4 when the files total more than :data:`PARALLEL_BYTES`)."""
     import os
 
-    jobs = [(str(s.annotation_path), s.fps, [p.name for p in s.frames], attribute_map)
+    jobs = [(_job_path(s.annotation_path), s.fps, [p.name for p in s.frames], attribute_map)
             for s in seqs if s.annotation_path is not None]
+    if any(isinstance(s.annotation_path, StorePath) and s.annotation_path.process_local
+           for s in seqs):
+        workers = 1  # memory:// files exist in this process only
     if workers is None:
-        size = sum(os.path.getsize(j[0]) for j in jobs)
+        size = sum(s.annotation_path.stat().st_size for s in seqs
+                   if s.annotation_path is not None)
         workers = min(4, os.cpu_count() or 1) if size > PARALLEL_BYTES else 1
     return process_map(parse_regions_job, jobs, workers, _PRELOAD)
 
 
-def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
+def _job_path(path: AnyPath) -> str | AnyPath:
+    """What a parsing job names its file by: a local path as text (cheap to send), a store
+    path itself (its filesystem, with the storage options, travels with it)."""
+    return str(path) if isinstance(path, Path) else path
+
+
+def build_index(root: str | AnyPath, out: str | AnyPath, *, layout: str | None = None,
                 strict: bool = False, force: bool = False,
                 split_sets: list[SplitSet] | None = None,
                 warn: Callable[[str], None] | None = None,
@@ -387,7 +422,8 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
     regions' category/instance/role are read from; it wins field by field over a raw
     dataset's ``dataset.json`` ``attribute_map``.
     """
-    root_p = Path(root).resolve()
+    root_p = as_path(root)
+    root_p = root_p.resolve() if isinstance(root_p, Path) else root_p.listed()
     rep = Reporter(strict, warn)
     if workers is not None and workers > 1:  # the workers' start overlaps the folder walk
         start_forkserver(_PRELOAD)
@@ -406,9 +442,17 @@ def build_index(root: str | Path, out: str | Path, *, layout: str | None = None,
     info = IndexInfo(schema_version=SCHEMA_VERSION, name=data.name, layout=data.layout,
                      root=str(root_p), fingerprint=b.fp.hexdigest(), counts=counts,
                      split_sets=[s.name for s in sets], created_by=f"ivos-bench {__version__}")
-    with atomic_dir(out, force=force) as tmp:
+    with output_dir(out, force=force, commit=INFO_PATH) as tmp:
         for name in TABLES:
             table = with_provenance(b.t.take_arrow(name), name, info.fingerprint)
-            pq.write_table(table, tmp / f"{name}.parquet", compression="zstd")
+            write_bytes(tmp / f"{name}.parquet", _parquet_bytes(table))
         write_text(tmp / INFO_PATH, info.to_json())
     return info
+
+
+def _parquet_bytes(table: pa.Table) -> bytes:
+    """A table as the bytes of one zstd-compressed Parquet file (written in one piece, on a
+    disk or as one object in a store)."""
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, compression="zstd")
+    return bytes(sink.getvalue().to_pybytes())

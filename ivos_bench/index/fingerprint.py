@@ -10,13 +10,14 @@ fingerprint; changing any of these files changes it.
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path
+
+from ivos_bench.storage import AnyPath, relative
 
 
-def file_sha256(path: Path) -> str:
+def file_sha256(path: AnyPath) -> str:
     """sha256 hex of a file's bytes."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with path.open("rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
@@ -25,7 +26,7 @@ def file_sha256(path: Path) -> str:
 class Fingerprint:
     """Accumulates the canonical lines; :meth:`hexdigest` gives the fingerprint."""
 
-    def __init__(self, root: Path, layout: str) -> None:
+    def __init__(self, root: AnyPath, layout: str) -> None:
         self.root = root
         self._h = hashlib.sha256()
         self.line("layout", layout)
@@ -34,14 +35,14 @@ class Fingerprint:
         """Add one line of tab-separated fields."""
         self._h.update(("\t".join(fields) + "\n").encode("utf-8"))
 
-    def rel(self, path: Path) -> str:
+    def rel(self, path: AnyPath) -> str:
         """``path`` relative to the root, POSIX style."""
         try:
-            return path.relative_to(self.root).as_posix()
+            return relative(path, self.root)
         except ValueError:
             return path.as_posix()
 
-    def file(self, kind: str, path: Path, data: bytes | None = None,
+    def file(self, kind: str, path: AnyPath, data: bytes | None = None,
              digest: str | None = None) -> None:
         """Add a file by content (``data`` when the caller already read it, or ``digest``,
         the sha256 hex of its bytes, when the caller hashed them)."""

@@ -12,13 +12,13 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ivos_bench.errors import IvosError
 from ivos_bench.layouts.base import category_of
+from ivos_bench.storage import AnyPath, as_path
 
 #: Order of roles when numbering objects: object first, then distractors, then humans.
 ROLE_ORDER = {"object": 0, "distractor": 1, "human": 2}
@@ -45,7 +45,7 @@ _params_json = json.JSONEncoder(sort_keys=True).encode
 _attrs_json = json.JSONEncoder(sort_keys=True, default=str).encode
 
 
-def parse_regions(path: str, fps: float, frame_files: list[str],
+def parse_regions(path: str | AnyPath, fps: float, frame_files: list[str],
                   attribute_map: dict[str, str] | None = None) -> ParsedRegions:
     """Read the VIA file ``path`` of a sequence whose frames are ``frame_files`` (names,
     sorted); IvosError when a region names a frame that is not on disk, or the file is
@@ -59,7 +59,8 @@ def parse_regions(path: str, fps: float, frame_files: list[str],
     from ivos_bench.index.geometry import bbox_area
 
     issues: list[ReadIssue] = []
-    data = read_file_bytes(Path(path))
+    path = as_path(path)
+    data = read_file_bytes(path)
     project = read_via(path, fps=fps, warnings=issues, attribute_map=attribute_map, data=data)
     role_name = field_names(attribute_map)[2]
     by_name = {n: i for i, n in enumerate(frame_files)}
@@ -67,7 +68,7 @@ def parse_regions(path: str, fps: float, frame_files: list[str],
     by_stem = {n: i for i, n in enumerate(stems)}
     out = ParsedRegions(columns={c: [] for c in REGION_COLUMNS},
                         sha256=hashlib.sha256(data).hexdigest())
-    out.warnings.extend(f"{Location(path, i.line, i.column, i.frame, i.region)}: {i.message}"
+    out.warnings.extend(f"{Location(str(path), i.line, i.column, i.frame, i.region)}: {i.message}"
                         for i in issues)
     keys: dict[tuple[str | None, str], str | None] = {}
     pending: list[tuple[int, Any, tuple[str | None, str]]] = []
@@ -123,7 +124,7 @@ def parse_regions(path: str, fps: float, frame_files: list[str],
     return out
 
 
-def parse_regions_job(job: tuple[str, float, list[str], dict[str, str] | None]
+def parse_regions_job(job: tuple[str | AnyPath, float, list[str], dict[str, str] | None]
                       ) -> ParsedRegions:
     """:func:`parse_regions` on one ``(path, fps, frame_files, attribute_map)`` tuple (for
     pool.map)."""

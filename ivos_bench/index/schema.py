@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 SCHEMA_VERSION = 1
 INFO_PATH = "meta/info.json"
@@ -105,7 +105,7 @@ def with_provenance(data: pa.Table, table: str, fingerprint: str) -> pa.Table:
     return with_metadata(data, provenance(table, fingerprint))
 
 
-def check_provenance(path: str | Path, table: str, metadata: dict[bytes, bytes] | None,
+def check_provenance(path: object, table: str, metadata: dict[bytes, bytes] | None,
                      info: IndexInfo) -> None:
     """IvosError naming ``path`` when the table's provenance metadata disagrees with the
     index's ``info`` (another table, schema version or dataset) or lacks one of the keys.
@@ -154,14 +154,16 @@ class IndexInfo:
         return json.dumps(asdict(self), indent=2, sort_keys=True) + "\n"
 
     @classmethod
-    def read(cls, index_path: str | Path) -> IndexInfo:
+    def read(cls, index_path: str | AnyPath) -> IndexInfo:
         """Read ``<index>/meta/info.json``; IvosError when missing or of another schema."""
-        path = Path(index_path) / INFO_PATH
+        path = as_path(index_path) / INFO_PATH
         if not path.is_file():
             raise InputUnreadable("not an ivos-bench index (no meta/info.json); build one "
                                   "with `ivos-bench index ROOT -o INDEX`", file=index_path)
         try:
             data: dict[str, Any] = json.loads(path.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InputUnreadable(f"cannot read: {exc}", file=path) from exc
         except ValueError as exc:
             raise InputUnreadable(f"not valid JSON: {exc}", file=path) from exc
         version = data.get("schema_version") if isinstance(data, dict) else None

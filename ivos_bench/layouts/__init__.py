@@ -9,15 +9,16 @@ and one entry here (tests/layouts/ checks that they agree).
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.layouts import davis, fbms, raw, release
 from ivos_bench.layouts.base import LoadedDataset
+from ivos_bench.storage import AnyPath, as_path
 from ivos_bench.vocab import LAYOUTS
 
 #: Layout name -> (detection, loader), in the order :func:`detect_layout` tries them.
-LAYOUT_MODULES: dict[str, tuple[Callable[[Path], bool], Callable[[str | Path], LoadedDataset]]] = {
+LAYOUT_MODULES: dict[str, tuple[Callable[[AnyPath], bool],
+                               Callable[[str | AnyPath], LoadedDataset]]] = {
     "raw": (raw.is_raw_root, raw.load_raw),
     "release": (release.is_release_root, release.load_release),
     "davis": (davis.is_davis_root, davis.load_davis),
@@ -25,12 +26,12 @@ LAYOUT_MODULES: dict[str, tuple[Callable[[Path], bool], Callable[[str | Path], L
 }
 
 
-def detect_layout(root: str | Path) -> str:
+def detect_layout(root: str | AnyPath) -> str:
     """The name of the layout of the dataset folder ``root`` (docs/data-layout.md).
 
     Raises InputUnreadable when ``root`` is missing or matches no layout.
     """
-    root = Path(root)
+    root = as_path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
     for name, (detect, _) in LAYOUT_MODULES.items():
@@ -48,7 +49,7 @@ def check_layout_name(layout: str) -> str:
     return layout
 
 
-def load_layout(root: str | Path, layout: str | None = None) -> LoadedDataset:
+def load_layout(root: str | AnyPath, layout: str | None = None) -> LoadedDataset:
     """Detect (or take) the layout of ``root`` and list its sequences."""
     name = detect_layout(root) if layout is None else check_layout_name(layout)
     return LAYOUT_MODULES[name][1](root)

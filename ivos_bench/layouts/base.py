@@ -7,12 +7,12 @@ index build reads annotations, mask files and trajectories.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from ivos_bench.annotations.schema import category_of as category_of
 from ivos_bench.errors import IvosError
 from ivos_bench.naming import natural_key as natural_key  # part of this module's API
+from ivos_bench.storage import AnyPath
 
 
 @dataclass
@@ -30,8 +30,8 @@ class SequenceSource:
 
     sequence_id: str
     setting: str
-    folder: Path
-    frames: list[Path]
+    folder: AnyPath
+    frames: list[AnyPath]
     frame_bytes: list[int]
     fps: float
     start_time_s: float = 0.0
@@ -45,14 +45,14 @@ class SequenceSource:
     group: str | None = None
     width: int | None = None
     height: int | None = None
-    annotation_path: Path | None = None
-    mask_files: dict[int, Path] = field(default_factory=dict)
+    annotation_path: AnyPath | None = None
+    mask_files: dict[int, AnyPath] = field(default_factory=dict)
     mask_kind: str | None = None
-    waypoints_path: Path | None = None
-    trajectory_path: Path | None = None
+    waypoints_path: AnyPath | None = None
+    trajectory_path: AnyPath | None = None
     joint_limits: list[list[float]] | None = None
     imagesets: list[str] = field(default_factory=list)
-    meta_files: list[Path] = field(default_factory=list)
+    meta_files: list[AnyPath] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
 
 
@@ -64,17 +64,17 @@ class LoadedDataset:
 
     layout: str
     name: str
-    root: Path
+    root: AnyPath
     sequences: list[SequenceSource]
     warnings: list[str] = field(default_factory=list)
-    meta_files: list[Path] = field(default_factory=list)
+    meta_files: list[AnyPath] = field(default_factory=list)
     semantic_ids: dict[int, tuple[str, str | None]] = field(default_factory=dict)
     #: IVOS field -> the VIA region attribute it is read from (raw: dataset.json's
     #: ``attribute_map``; empty: the IVOS names)
     attribute_map: dict[str, str] = field(default_factory=dict)
 
 
-def subdirs(folder: Path) -> list[Path]:
+def subdirs(folder: AnyPath) -> list[AnyPath]:
     """Visible sub-folders of ``folder`` sorted by name (none when it is missing)."""
     if not folder.is_dir():
         return []
@@ -82,14 +82,15 @@ def subdirs(folder: Path) -> list[Path]:
                   key=lambda p: p.name)
 
 
-def match_masks(frames: list[Path], mask_dir: Path) -> dict[int, Path]:
+def match_masks(frames: list[AnyPath], mask_dir: AnyPath) -> dict[int, AnyPath]:
     """Frame index -> mask file (``.png`` in ``mask_dir`` named like the frame); a mask
     whose frame is missing is an IvosError."""
     by_stem = {p.stem: i for i, p in enumerate(frames)}
-    out: dict[int, Path] = {}
+    out: dict[int, AnyPath] = {}
     if not mask_dir.is_dir():
         return out
-    for m in sorted(mask_dir.iterdir()):
+    found: list[AnyPath] = list(mask_dir.iterdir())
+    for m in sorted(found, key=lambda p: p.name):
         if m.name.startswith(".") or m.suffix.lower() != ".png":
             continue
         i = by_stem.get(m.stem)

@@ -11,16 +11,15 @@ latest year that lists the sequence; every ``<year>/<set>`` listing it is kept i
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.layouts.base import LoadedDataset, SequenceSource, match_masks, subdirs
 from ivos_bench.layouts.raw import list_frames
+from ivos_bench.storage import AnyPath, as_path
 
 DAVIS_FPS = 24.0
 
 
-def _resolution(root: Path) -> str:
+def _resolution(root: AnyPath) -> str:
     res = [p.name for p in subdirs(root / "JPEGImages")]
     if "480p" in res:
         return "480p"
@@ -30,12 +29,13 @@ def _resolution(root: Path) -> str:
                           file=root / "JPEGImages")
 
 
-def read_imagesets(root: Path) -> dict[str, list[str]]:
+def read_imagesets(root: AnyPath) -> dict[str, list[str]]:
     """Sequence -> sorted ``<year>/<set>`` names of every ImageSets list naming it (a
     sequence list, or a DAVIS-2016 frame-pair list)."""
     out: dict[str, list[str]] = {}
     for year in subdirs(root / "ImageSets"):
-        for f in sorted(year.glob("*.txt")):
+        lists: list[AnyPath] = list(year.glob("*.txt"))
+        for f in sorted(lists, key=lambda p: p.name):
             for lineno, line in enumerate(f.read_text(encoding="utf-8").splitlines(), 1):
                 name = line.strip()
                 if not name or name.startswith("#"):
@@ -48,14 +48,14 @@ def read_imagesets(root: Path) -> dict[str, list[str]]:
     return {k: sorted(set(v)) for k, v in out.items()}
 
 
-def is_davis_root(root: Path) -> bool:
+def is_davis_root(root: AnyPath) -> bool:
     """True when ``root`` has DAVIS's ``JPEGImages/`` and ``Annotations/``."""
     return (root / "JPEGImages").is_dir() and (root / "Annotations").is_dir()
 
 
-def load_davis(root: str | Path) -> LoadedDataset:
+def load_davis(root: str | AnyPath) -> LoadedDataset:
     """Read a DAVIS dataset's structure (lists folders and ImageSets only)."""
-    root = Path(root)
+    root = as_path(root)
     if not (root / "JPEGImages").is_dir():
         raise InputUnreadable("not a DAVIS folder: no JPEGImages/", file=root)
     res = _resolution(root)
@@ -81,6 +81,6 @@ def load_davis(root: str | Path) -> LoadedDataset:
                         "does not exist")
     if not seqs:
         raise InputUnreadable(f"no sequences in JPEGImages/{res}/", file=root)
-    meta = sorted((root / "ImageSets").glob("*/*.txt"))
+    meta: list[AnyPath] = sorted((root / "ImageSets").glob("*/*.txt"), key=str)
     return LoadedDataset(layout="davis", name=root.name, root=root, sequences=seqs,
                          warnings=warnings, meta_files=meta)

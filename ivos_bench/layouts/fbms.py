@@ -20,6 +20,7 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.layouts.base import LoadedDataset, SequenceSource, natural_key, subdirs
 from ivos_bench.layouts.fbms_def import DefFile, read_def
 from ivos_bench.layouts.raw import FRAME_EXTENSIONS as RAW_FRAME_EXTENSIONS
+from ivos_bench.storage import AnyPath, as_path
 
 FBMS_FPS = 30.0
 GT_DIR = "GroundTruth"
@@ -40,7 +41,7 @@ class Issue:
     severity: str
     code: str
     message: str
-    file: Path
+    file: AnyPath
     line: int | None = None
 
     def text(self) -> str:
@@ -48,18 +49,18 @@ class Issue:
         return f"{where}: {self.message}"
 
 
-def set_folders(root: Path) -> list[tuple[Path, str, str]]:
+def set_folders(root: AnyPath) -> list[tuple[AnyPath, str, str]]:
     """(folder, group, split) of the set folders of ``root``, training first."""
     found = {d.name.lower(): d for d in subdirs(root) if d.name.lower() in SETS}
     return [(found[k], *SETS[k]) for k in SETS if k in found]
 
 
-def is_fbms_root(root: Path) -> bool:
+def is_fbms_root(root: AnyPath) -> bool:
     """True when ``root`` has FBMS's ``Trainingset/`` or ``Testset/`` (any case)."""
     return bool(set_folders(root))
 
 
-def def_file(seq_dir: Path) -> Path | None:
+def def_file(seq_dir: AnyPath) -> AnyPath | None:
     """The sequence's ``GroundTruth/<seq>Def.dat``, else the only ``*Def.dat`` there (None
     when there is none; IvosError when there are several and none is named for it)."""
     gt = seq_dir / GT_DIR
@@ -72,13 +73,13 @@ def def_file(seq_dir: Path) -> Path | None:
     return cands[0] if cands else None
 
 
-def sequence_frames(seq_dir: Path) -> tuple[list[Path], list[int]]:
+def sequence_frames(seq_dir: AnyPath) -> tuple[list[AnyPath], list[int]]:
     """The frames of a sequence folder (:data:`FRAME_EXTENSIONS`) and their byte sizes, in
     natural name order; two frames of one stem (``x.jpg`` and ``x.ppm``) are an IvosError."""
     entries = sorted(((p, p.stat().st_size) for p in seq_dir.iterdir()
                       if not p.name.startswith(".") and p.suffix.lower() in FRAME_EXTENSIONS
                       and p.is_file()), key=lambda e: natural_key(e[0].name))
-    stems: dict[str, Path] = {}
+    stems: dict[str, AnyPath] = {}
     for p, _ in entries:
         if p.stem in stems:
             raise IvosError(f"two frames named {p.stem!r}: {stems[p.stem].name} and {p.name}",
@@ -87,14 +88,14 @@ def sequence_frames(seq_dir: Path) -> tuple[list[Path], list[int]]:
     return [p for p, _ in entries], [n for _, n in entries]
 
 
-def labelled_frames(d: DefFile, def_path: Path, frames: list[Path]
-                    ) -> tuple[dict[int, Path], list[Issue]]:
+def labelled_frames(d: DefFile, def_path: AnyPath, frames: list[AnyPath]
+                    ) -> tuple[dict[int, AnyPath], list[Issue]]:
     """Frame index -> ground-truth file of every labelled frame of ``d``, and the issues
     found (errors: a missing ground-truth file, a frame number past the frames, two
     entries on one frame; warnings: a frame count or input file that disagrees with the
     folder). Entries with an error are left out."""
     by_stem = {p.stem: i for i, p in enumerate(frames)}
-    out: dict[int, Path] = {}
+    out: dict[int, AnyPath] = {}
     issues: list[Issue] = []
 
     def issue(severity: str, code: str, message: str, line: int | None) -> None:
@@ -131,7 +132,7 @@ def labelled_frames(d: DefFile, def_path: Path, frames: list[Path]
     return out, issues
 
 
-def read_sequence(seq_dir: Path, group: str, split: str
+def read_sequence(seq_dir: AnyPath, group: str, split: str
                   ) -> tuple[SequenceSource, DefFile | None, list[Issue]]:
     """One sequence folder: its source (masks of the labelled frames), its Def.dat (None:
     no ground truth) and the issues found. Raises IvosError (file, line) for a Def.dat
@@ -139,7 +140,7 @@ def read_sequence(seq_dir: Path, group: str, split: str
     frames, sizes = sequence_frames(seq_dir)
     path = def_file(seq_dir)
     d: DefFile | None = None
-    masks: dict[int, Path] = {}
+    masks: dict[int, AnyPath] = {}
     issues: list[Issue] = []
     if path is None:
         issues.append(Issue("warning", "no-def", f"no {GT_DIR}/{seq_dir.name}Def.dat: the "
@@ -159,22 +160,22 @@ def read_sequence(seq_dir: Path, group: str, split: str
     return source, d, issues
 
 
-def sequence_folders(root: Path) -> list[tuple[Path, str, str]]:
+def sequence_folders(root: AnyPath) -> list[tuple[AnyPath, str, str]]:
     """(sequence folder, group, split) of every sequence, set by set, by name."""
     return [(s, group, split) for folder, group, split in set_folders(root)
             for s in subdirs(folder)]
 
 
-def load_fbms(root: str | Path) -> LoadedDataset:
+def load_fbms(root: str | AnyPath) -> LoadedDataset:
     """Read an FBMS dataset's structure (folders and the Def.dat files). The first error
     of a sequence is raised as IvosError naming the Def.dat and its line; warnings are
     returned located."""
-    root = Path(root)
+    root = as_path(root)
     if not is_fbms_root(root):
         raise InputUnreadable("not an FBMS folder: no Trainingset/ or Testset/", file=root)
     seqs: list[SequenceSource] = []
     warnings: list[str] = []
-    where: dict[str, Path] = {}
+    where: dict[str, AnyPath] = {}
     for seq_dir, group, split in sequence_folders(root):
         if seq_dir.name in where:
             raise IvosError(f"sequence {seq_dir.name!r} is also in {where[seq_dir.name]}",

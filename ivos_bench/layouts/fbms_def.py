@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 HEADER = "Ground truth definition file; do not change!"
 #: The most regions a sequence may have: region k becomes object id k (uint8 label maps,
@@ -60,7 +60,7 @@ class DefFile:
 class _Lines:
     """The file's non-blank lines with their 1-based numbers."""
 
-    def __init__(self, text: str, file: str | Path | None) -> None:
+    def __init__(self, text: str, file: object | None) -> None:
         self.items = [(n, s.strip()) for n, s in enumerate(text.splitlines(), 1) if s.strip()]
         self.pos = 0
         self.file = file
@@ -152,7 +152,7 @@ def _file_name(lines: _Lines, what: str) -> str:
     return s
 
 
-def parse_def(text: str, file: str | Path | None = None) -> DefFile:
+def parse_def(text: str, file: object | None = None) -> DefFile:
     """Parse Def.dat ``text``; IvosError naming ``file`` and the line for anything that is
     not the format above (wrong label, non-integer or out-of-range number, duplicate
     region code or labelled frame, wrong matrix size, missing or extra lines)."""
@@ -185,9 +185,9 @@ def parse_def(text: str, file: str | Path | None = None) -> DefFile:
     return DefFile(tuple(regions), penalties, num_frames, _frames(lines, count, num_frames))
 
 
-def read_def(path: str | Path) -> DefFile:
+def read_def(path: str | AnyPath) -> DefFile:
     """Read and parse a Def.dat file (InputUnreadable when it cannot be read as text)."""
-    path = Path(path)
+    path = as_path(path)
     try:
         text = path.read_text(encoding="latin-1")
     except OSError as exc:

@@ -8,15 +8,14 @@ file (docs/annotations.md, ``ivos-bench validate``). Frames are the files
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ivos_bench.layouts.raw import DEFAULT_ANNOTATION, FRAMES_DIR, SESSION_FILE
+from ivos_bench.storage import AnyPath
 
 #: The VIA file names a loose frames folder is searched for, in this order.
 ANNOTATION_NAMES = (DEFAULT_ANNOTATION, "annotations.csv")
 
 
-def find_via(folder: Path) -> Path | None:
+def find_via(folder: AnyPath) -> AnyPath | None:
     """The VIA file of ``folder`` (see the module); None when there is none, or no
     ``annotations.*`` and several ``.json``/``.csv`` files."""
     for name in ANNOTATION_NAMES:
@@ -27,7 +26,7 @@ def find_via(folder: Path) -> Path | None:
     return cands[0] if len(cands) == 1 else None
 
 
-def frames_dir(folder: Path) -> Path:
+def frames_dir(folder: AnyPath) -> AnyPath:
     """Where the frames of ``folder`` are: its ``frames/`` when there is one, else itself."""
     sub = folder / FRAMES_DIR
     return sub if sub.is_dir() else folder

@@ -12,11 +12,11 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.jsonfile import read_json_object
+from ivos_bench.storage import AnyPath, StorePath, as_path, relative
 
 if TYPE_CHECKING:
     from ivos_bench.layouts.base import LoadedDataset
@@ -41,22 +41,22 @@ class SessionFolder:
     ``annotations.json``); the paths are None when the file is absent.
     """
 
-    path: Path
+    path: AnyPath
     meta: dict[str, Any]
-    frames: list[Path]
+    frames: list[AnyPath]
     frame_bytes: list[int]
     annotation_name: str
-    annotation_path: Path | None
-    waypoints_path: Path | None
-    trajectory_path: Path | None
+    annotation_path: AnyPath | None
+    waypoints_path: AnyPath | None
+    trajectory_path: AnyPath | None
 
     @property
-    def meta_file(self) -> Path:
+    def meta_file(self) -> AnyPath:
         """The session's ``session.json``."""
         return self.path / SESSION_FILE
 
     @property
-    def frames_dir(self) -> Path:
+    def frames_dir(self) -> AnyPath:
         """The session's ``frames/`` folder (it may be missing)."""
         return self.path / FRAMES_DIR
 
@@ -82,7 +82,7 @@ class RawSession(SessionFolder):
         return dict(zip(("task", "actor", "session"), parts[1:], strict=True))
 
 
-def is_raw_root(root: Path) -> bool:
+def is_raw_root(root: AnyPath) -> bool:
     """True when ``root/dataset.json`` says ``"layout": "ivos-raw"``."""
     path = root / DATASET_FILE
     if not path.is_file():
@@ -94,9 +94,9 @@ def is_raw_root(root: Path) -> bool:
     return isinstance(data, dict) and data.get("layout") == "ivos-raw"
 
 
-def read_dataset_meta(root: str | Path) -> dict[str, Any]:
+def read_dataset_meta(root: str | AnyPath) -> dict[str, Any]:
     """The parsed ``ROOT/dataset.json`` of a raw dataset."""
-    root = Path(root)
+    root = as_path(root)
     data = read_json_object(root / DATASET_FILE)
     if data.get("layout") != "ivos-raw":
         raise IvosError(f'"layout" must be "ivos-raw", not {data.get("layout")!r}',
@@ -104,7 +104,7 @@ def read_dataset_meta(root: str | Path) -> dict[str, Any]:
     return data
 
 
-def dataset_attribute_map(root: Path, meta: dict[str, Any]) -> dict[str, str]:
+def dataset_attribute_map(root: AnyPath, meta: dict[str, Any]) -> dict[str, str]:
     """The ``"attribute_map"`` of a raw dataset's ``dataset.json`` (``meta``): IVOS field ->
     the VIA region attribute it is read from; ``{}`` when absent. A bad one raises
     IvosError naming ``dataset.json`` and the entry."""
@@ -114,23 +114,32 @@ def dataset_attribute_map(root: Path, meta: dict[str, Any]) -> dict[str, str]:
                                file=root / DATASET_FILE)
 
 
-def list_frames(folder: Path) -> tuple[list[Path], list[int]]:
+def list_frames(folder: AnyPath) -> tuple[list[AnyPath], list[int]]:
     """Frame files of ``folder`` sorted by name, and their byte sizes. Missing folder: empty."""
     entries: list[tuple[str, int]] = []
-    try:
-        with os.scandir(folder) as it:
-            for entry in it:
-                if entry.name.startswith("."):
-                    continue
-                if os.path.splitext(entry.name)[1].lower() in FRAME_EXTENSIONS and entry.is_file():
-                    entries.append((entry.name, entry.stat().st_size))
-    except FileNotFoundError:
-        return [], []
+    if isinstance(folder, StorePath):  # answered from the dataset's listing when it has one
+        if not folder.is_dir():
+            return [], []
+        for p in folder.iterdir():
+            if (not p.name.startswith(".") and p.suffix.lower() in FRAME_EXTENSIONS
+                    and p.is_file()):
+                entries.append((p.name, p.stat().st_size))
+    else:
+        try:
+            with os.scandir(folder) as it:
+                for entry in it:
+                    if entry.name.startswith("."):
+                        continue
+                    if (os.path.splitext(entry.name)[1].lower() in FRAME_EXTENSIONS
+                            and entry.is_file()):
+                        entries.append((entry.name, entry.stat().st_size))
+        except FileNotFoundError:
+            return [], []
     entries.sort()
     return [folder / n for n, _ in entries], [s for _, s in entries]
 
 
-def read_session_folder(folder: Path) -> SessionFolder:
+def read_session_folder(folder: AnyPath) -> SessionFolder:
     """The session in ``folder``, not placed in a dataset.
 
     Raises InputUnreadable (file, line, column) for an unreadable ``session.json``, IvosError
@@ -152,36 +161,36 @@ def read_session_folder(folder: Path) -> SessionFolder:
                          trajectory_path=tr if tr.is_file() else None)
 
 
-def read_session(root: Path, folder: Path, kind: str) -> RawSession:
+def read_session(root: AnyPath, folder: AnyPath, kind: str) -> RawSession:
     """The session in ``folder`` of the dataset ``root``, of ``kind`` (as
     :func:`session_folders` gives them); raises as :func:`read_session_folder`."""
     found = read_session_folder(folder)
-    return RawSession(**vars(found), sequence_id=folder.relative_to(root).as_posix(), kind=kind)
+    return RawSession(**vars(found), sequence_id=relative(folder, root), kind=kind)
 
 
-def session_folders(root: Path) -> list[tuple[Path, str]]:
+def session_folders(root: AnyPath) -> list[tuple[AnyPath, str]]:
     """``(folder, kind)`` of every session below ``root``, sorted by sequence id (nothing is
     read). A session is a folder ``teaching/*/*/*/*`` (kind ``teaching``) or ``tasks/*/*/*``
     (kind ``task``) holding ``session.json``."""
     found = [(meta_path.parent, kind) for kind, pattern in _SESSION_GLOBS
              for meta_path in root.glob(f"{pattern}/{SESSION_FILE}")]
-    return sorted(found, key=lambda fk: fk[0].relative_to(root).as_posix())
+    return sorted(found, key=lambda fk: relative(fk[0], root))
 
 
-def misplaced_session_files(root: Path) -> list[Path]:
+def misplaced_session_files(root: AnyPath) -> list[AnyPath]:
     """The ``session.json`` files below ``root`` that are in no session folder (at another
     depth, or outside ``teaching/`` and ``tasks/``): :func:`find_sessions` ignores them."""
     placed = {folder for folder, _ in session_folders(root)}
     return sorted(p for p in root.glob(f"*/**/{SESSION_FILE}") if p.parent not in placed)
 
 
-def find_sessions(root: str | Path) -> list[RawSession]:
+def find_sessions(root: str | AnyPath) -> list[RawSession]:
     """Every session of a raw dataset (:func:`session_folders`), sorted by sequence id.
 
     Raises InputUnreadable when ``root`` is not a raw dataset, IvosError (naming the file)
     for an unreadable ``session.json``.
     """
-    root = Path(root)
+    root = as_path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
     if not (root / DATASET_FILE).is_file():
@@ -210,7 +219,7 @@ def session_problems(session: RawSession) -> list[str]:
     return problems
 
 
-def _fps(value: Any, default: Any, file: Path) -> float:
+def _fps(value: Any, default: Any, file: AnyPath) -> float:
     fps = value if value is not None else default
     if fps is None:
         raise IvosError('no "fps": session.json or dataset.json must state the frame rate',
@@ -220,7 +229,7 @@ def _fps(value: Any, default: Any, file: Path) -> float:
     return float(fps)
 
 
-def _size(meta: dict[str, Any], key: str, file: Path) -> int | None:
+def _size(meta: dict[str, Any], key: str, file: AnyPath) -> int | None:
     v = meta.get(key)
     if v is None:
         return None
@@ -229,11 +238,11 @@ def _size(meta: dict[str, Any], key: str, file: Path) -> int | None:
     return v
 
 
-def load_raw(root: str | Path) -> LoadedDataset:
+def load_raw(root: str | AnyPath) -> LoadedDataset:
     """Read a raw dataset's structure into :class:`LoadedDataset` (no annotation parsing)."""
     from ivos_bench.layouts.base import LoadedDataset, SequenceSource
 
-    root = Path(root)
+    root = as_path(root)
     sessions = find_sessions(root)
     dmeta = read_dataset_meta(root)
     warnings: list[str] = []

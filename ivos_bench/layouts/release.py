@@ -10,8 +10,6 @@ rate: :data:`DEFAULT_FPS` is used.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.layouts.base import (
     LoadedDataset,
@@ -22,6 +20,7 @@ from ivos_bench.layouts.base import (
     subdirs,
 )
 from ivos_bench.layouts.raw import list_frames
+from ivos_bench.storage import AnyPath, as_path
 
 DEFAULT_FPS = 30.0
 #: Release folder -> transformation value.
@@ -43,16 +42,16 @@ def semantic_id_map(instances: list[str]) -> dict[int, tuple[str, str | None]]:
     return out
 
 
-def is_release_root(root: Path) -> bool:
+def is_release_root(root: AnyPath) -> bool:
     """True when ``root`` has the IVOS release's ``Translation/Images``, ``Tasks/`` or a
     ``Scale``/``Rotation`` ``Images`` folder."""
     return (root / "Translation" / "Images").is_dir() or (root / "Tasks").is_dir() or any(
         (root / f / "Images").is_dir() for f in ("Scale", "Rotation"))
 
 
-def load_release(root: str | Path) -> LoadedDataset:
+def load_release(root: str | AnyPath) -> LoadedDataset:
     """Read a release dataset's structure (lists folders only)."""
-    root = Path(root)
+    root = as_path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
     seqs: list[SequenceSource] = []

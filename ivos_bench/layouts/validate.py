@@ -14,7 +14,6 @@ lazy open).
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from typing import Any
 
 from PIL import Image
@@ -40,18 +39,18 @@ from ivos_bench.layouts.raw import (
 from ivos_bench.layouts.validate_fbms import fbms_sequences, validate_fbms
 from ivos_bench.parallel import process_map
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import AnyPath, as_path, open_binary, read_head
 
 
-def _image_sizes(rep: Report, folder: Path, names: list[str]) -> dict[str, tuple[int, int]]:
+def _image_sizes(rep: Report, folder: AnyPath, names: list[str]) -> dict[str, tuple[int, int]]:
     """(width, height) of each frame from its header: a JPEG's frame header read here,
     anything else (or anything unusual) by Pillow's lazy open, whose errors are reported."""
     sizes = {}
     for n in names:
         try:
-            with open(folder / n, "rb") as fh:
-                size = jpeg_size(fh.read(HEAD_BYTES))
+            size = jpeg_size(read_head(folder / n, HEAD_BYTES))
             if size is None:
-                with Image.open(folder / n) as im:  # lazy: reads the header only
+                with open_binary(folder / n) as fh, Image.open(fh) as im:  # the header only
                     size = (int(im.size[0]), int(im.size[1]))
             sizes[n] = size
         except (OSError, ValueError, SyntaxError) as exc:
@@ -60,7 +59,7 @@ def _image_sizes(rep: Report, folder: Path, names: list[str]) -> dict[str, tuple
     return sizes
 
 
-def _validate_frames_folder(rep: Report, folder: Path, checks: dict[str, Any]) -> None:
+def _validate_frames_folder(rep: Report, folder: AnyPath, checks: dict[str, Any]) -> None:
     via = frames_folder.find_via(folder)
     if via is None:
         raise InputUnreadable("no VIA file (annotations.json/.csv or a single .json/.csv) "
@@ -71,7 +70,7 @@ def _validate_frames_folder(rep: Report, folder: Path, checks: dict[str, Any]) -
     rep.problems.extend(check_via_file(via, frames=names, sizes=sizes, **checks))
 
 
-def _int_field(rep: Report, path: Path, meta: dict[str, Any], name: str) -> int | None:
+def _int_field(rep: Report, path: AnyPath, meta: dict[str, Any], name: str) -> int | None:
     v = meta.get(name)
     if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
         rep.add("error", "session-field", f"session.json field {name!r} must be a positive "
@@ -130,12 +129,12 @@ def _validate_session(rep: Report, s: SessionFolder, dataset_fps: float | None,
                                        session=info, **checks))
 
 
-def _session_error(rep: Report, folder: Path, exc: IvosError) -> None:
+def _session_error(rep: Report, folder: AnyPath, exc: IvosError) -> None:
     code = "unreadable" if isinstance(exc, InputUnreadable) else "session-field"
     rep.add_error(exc, code, folder / SESSION_FILE)
 
 
-def _validate_dataset(rep: Report, root: Path, progress: bool, checks: dict[str, Any],
+def _validate_dataset(rep: Report, root: AnyPath, progress: bool, checks: dict[str, Any],
                       workers: int) -> None:
     try:
         info = read_dataset_meta(root)
@@ -170,7 +169,7 @@ def _validate_dataset(rep: Report, root: Path, progress: bool, checks: dict[str,
 _PRELOAD = ["ivos_bench.layouts.validate"]
 
 
-def validate_session_job(job: tuple[Path, Path, str, float | None, dict[str, Any]]
+def validate_session_job(job: tuple[AnyPath, AnyPath, str, float | None, dict[str, Any]]
                          ) -> list[Problem]:
     """The problems of one session of a raw dataset: ``(root, folder, kind, dataset fps,
     checks)`` (a module-level function, for worker processes)."""
@@ -185,7 +184,7 @@ def validate_session_job(job: tuple[Path, Path, str, float | None, dict[str, Any
     return rep.problems
 
 
-def validate_path(path: str | Path, *, progress: bool = False, schema: str = "auto",
+def validate_path(path: str | AnyPath, *, progress: bool = False, schema: str = "auto",
                   attribute_map: dict[str, str] | None = None,
                   workers: int = 1) -> list[Problem]:
     """Every problem in a VIA file, a frames folder with a VIA file, one session folder
@@ -199,7 +198,7 @@ def validate_path(path: str | Path, *, progress: bool = False, schema: str = "au
     ``dataset.json`` ``attribute_map`` applies too, ``attribute_map`` winning field by
     field (a bad one in dataset.json: an ``attribute-map`` error). ``workers`` processes
     check a dataset's sessions (the problems and their order do not depend on it)."""
-    path = Path(path)
+    path = as_path(path)
     rep = Report()
     checks: dict[str, Any] = {"schema": schema, "attribute_map": attribute_map}
     raw = path.is_dir() and ((path / DATASET_FILE).is_file() or (path / SESSION_FILE).is_file())

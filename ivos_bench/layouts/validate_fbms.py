@@ -11,8 +11,6 @@ region of the Def.dat), each located by file and line.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from PIL import Image
 
@@ -20,9 +18,10 @@ from ivos_bench.annotations.validate import Report
 from ivos_bench.errors import IvosError
 from ivos_bench.layouts import fbms
 from ivos_bench.masks import read_region_values
+from ivos_bench.storage import AnyPath, open_binary
 
 
-def fbms_sequences(path: Path) -> list[tuple[Path, str, str]] | None:
+def fbms_sequences(path: AnyPath) -> list[tuple[AnyPath, str, str]] | None:
     """(sequence folder, group, split) of the FBMS sequences ``path`` names; None when it
     names none. A sequence given alone takes its set from its parent folder's name (none:
     group and split empty)."""
@@ -38,9 +37,9 @@ def fbms_sequences(path: Path) -> list[tuple[Path, str, str]] | None:
     return None
 
 
-def _frame_size(rep: Report, frame: Path) -> tuple[int, int] | None:
+def _frame_size(rep: Report, frame: AnyPath) -> tuple[int, int] | None:
     try:
-        with Image.open(frame) as im:  # lazy: the header only
+        with open_binary(frame) as fh, Image.open(fh) as im:  # lazy: the header only
             return int(im.size[0]), int(im.size[1])
     except (OSError, ValueError, SyntaxError) as exc:
         rep.add("error", "unreadable-image", f"cannot read the image header: {exc}", frame)
@@ -68,9 +67,9 @@ def _check_images(rep: Report, source: fbms.SequenceSource, regions: tuple[int, 
                     f"Def.dat (regions {list(regions)}): read as background", gt, frame)
 
 
-def validate_fbms(rep: Report, sequences: list[tuple[Path, str, str]]) -> None:
+def validate_fbms(rep: Report, sequences: list[tuple[AnyPath, str, str]]) -> None:
     """Add every problem of the FBMS ``sequences`` to ``rep`` (never raises for them)."""
-    seen: dict[str, Path] = {}
+    seen: dict[str, AnyPath] = {}
     for seq_dir, group, split in sequences:
         if seq_dir.name in seen:
             rep.add("error", "duplicate-sequence", f"sequence {seq_dir.name!r} is also in "

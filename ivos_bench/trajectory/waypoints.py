@@ -11,11 +11,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from ivos_bench.errors import InputUnreadable, IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 NUM_JOINTS = 7
 
@@ -32,7 +32,7 @@ class Waypoints:
     source: str | None = None
 
 
-def _number(cell: str, file: Path, line: int, column: int, name: str) -> float:
+def _number(cell: str, file: AnyPath, line: int, column: int, name: str) -> float:
     try:
         value = float(cell)
     except ValueError:
@@ -44,16 +44,16 @@ def _number(cell: str, file: Path, line: int, column: int, name: str) -> float:
     return value
 
 
-def read_waypoints(path: str | Path,
+def read_waypoints(path: str | AnyPath,
                    joint_limits: Sequence[Sequence[float]] | None = None,
-                   *, min_rows: int = 2, limits_file: str | Path | None = None) -> Waypoints:
+                   *, min_rows: int = 2, limits_file: str | AnyPath | None = None) -> Waypoints:
     """Read and validate a way-point (or recorded trajectory) CSV file.
 
     ``joint_limits``: 7 ``[lo, hi]`` pairs in radians (session.json ``joint_limits_rad``);
     a value outside ``[lo, hi]`` is an error; ``limits_file`` (the session.json) is named
     when the limits themselves are malformed. ``column`` in messages is 1-based.
     """
-    path = Path(path)
+    path = as_path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
