@@ -66,7 +66,7 @@ class S3Server:
         except subprocess.TimeoutExpired:
             self.process.kill()
 
-    def filesystem(self):  # noqa: ANN201 (s3fs is imported here only)
+    def filesystem(self):
         import s3fs
 
         return s3fs.S3FileSystem(endpoint_url=self.endpoint, key=self.env["AWS_ACCESS_KEY_ID"],
