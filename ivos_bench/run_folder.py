@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
-from ivos_bench.atomic import write_text
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.jsonfile import read_json_object
+from ivos_bench.storage import AnyPath, arrow_filesystem, as_path, write_text
 
 #: The record of the run: what ran, on what, its status and units.
 RUN_JSON = "run.json"
@@ -86,7 +85,7 @@ def staging_file(ordinal: int, object_id: int, sequence_id: str, name: str) -> s
     return f"{staging_folder(ordinal)}/{object_id}/{sequence_id}/{name}.png"
 
 
-def check_run_schema(data: Mapping[str, Any], path: str | Path) -> None:
+def check_run_schema(data: Mapping[str, Any], path: object) -> None:
     """Refuse a ``run.json`` of another schema or schema version (IvosError naming ``path``)."""
     if data.get("schema") != RUN_SCHEMA:
         raise IvosError(f'not an ivos-bench run record ("schema": "{RUN_SCHEMA}" expected)',
@@ -96,13 +95,14 @@ def check_run_schema(data: Mapping[str, Any], path: str | Path) -> None:
                         f"ivos-bench reads version {RUN_SCHEMA_VERSION}", file=path)
 
 
-def read_run_json(run_dir: str | Path) -> dict[str, Any]:
-    """The checked ``run.json`` of ``run_dir``. InputUnreadable when it is absent or not a
-    JSON object; IvosError when it is not this schema and version (:func:`check_run_schema`)."""
-    path = Path(run_dir) / RUN_JSON
+def read_run_json(run_dir: str | AnyPath) -> dict[str, Any]:
+    """The checked ``run.json`` of ``run_dir`` (a folder or a URI). InputUnreadable when it
+    is absent or not a JSON object; IvosError when it is not this schema and version
+    (:func:`check_run_schema`)."""
+    path = as_path(run_dir) / RUN_JSON
     if not path.is_file():
         raise InputUnreadable("no run.json here: not a RUN_DIR written by `ivos-bench run`",
-                              file=Path(run_dir))
+                              file=as_path(run_dir))
     try:
         data = read_json_object(path)
     except IvosError as exc:
@@ -111,9 +111,10 @@ def read_run_json(run_dir: str | Path) -> dict[str, Any]:
     return data
 
 
-def write_run_json(run_dir: str | Path, run: Mapping[str, Any]) -> None:
-    """Write ``run`` as ``run_dir/run.json`` atomically (sorted keys, 2-space indent)."""
-    write_text(Path(run_dir) / RUN_JSON, json.dumps(run, indent=2, sort_keys=True) + "\n")
+def write_run_json(run_dir: str | AnyPath, run: Mapping[str, Any]) -> None:
+    """Write ``run`` as ``run_dir/run.json`` atomically (sorted keys, 2-space indent; in a
+    store: one object)."""
+    write_text(as_path(run_dir) / RUN_JSON, json.dumps(run, indent=2, sort_keys=True) + "\n")
 
 
 def scores_provenance(run: Mapping[str, Any]) -> dict[str, str]:
@@ -127,15 +128,16 @@ def scores_provenance(run: Mapping[str, Any]) -> dict[str, str]:
     return {SCORES_PROVENANCE_KEYS[k]: str(v) for k, v in values.items() if v is not None}
 
 
-def read_scores(run_dir: str | Path) -> Any:
+def read_scores(run_dir: str | AnyPath) -> Any:
     """The run's per-frame scores table (pandas DataFrame); InputUnreadable when absent or
     damaged."""
     import pandas as pd
 
-    path = Path(run_dir) / SCORES_PARQUET
+    path = as_path(run_dir) / SCORES_PARQUET
     if not path.is_file():
-        raise InputUnreadable("no scores.parquet in the run", file=Path(run_dir))
+        raise InputUnreadable("no scores.parquet in the run", file=as_path(run_dir))
+    fs, where = arrow_filesystem(path)
     try:
-        return pd.read_parquet(path)
+        return pd.read_parquet(where, filesystem=fs)
     except Exception as exc:  # pyarrow raises several types for a damaged file
         raise InputUnreadable(f"cannot read the scores table: {exc}", file=path) from exc
