@@ -49,6 +49,44 @@ _PROCESS_LOCAL = frozenset({"memory"})
 _EXTRAS = {"s3": "s3", "s3a": "s3", "gs": "gcs", "gcs": "gcs", "az": "azure", "abfs": "azure",
            "abfss": "azure", "adl": "azure"}
 
+class StoreError(InputUnreadable, OSError):
+    """A store could not be reached or refused a request (no credentials, access denied,
+    no connection): located at the URI, readable by every ``except OSError`` too."""
+
+
+def _store_failure(path: StorePath, exc: BaseException) -> BaseException:
+    """What a failed store call raises: a missing file stays FileNotFoundError (callers
+    say "no such file"); OS errors and the store client's own errors become StoreError
+    naming the URI."""
+    if isinstance(exc, (FileNotFoundError, IsADirectoryError, NotADirectoryError, StoreError,
+                        IvosError)):
+        return exc
+    reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+    hint = ""
+    if isinstance(exc, PermissionError) or "credential" in reason.lower():
+        hint = (" (credentials come from the environment, the store's config files or "
+                "--storage-option)")
+    return StoreError(f"store request failed: {type(exc).__name__}: {reason}{hint}",
+                      file=str(path))
+
+
+def _guarded(method: Any) -> Any:
+    """Run a StorePath method with the store's failures turned into :class:`StoreError`."""
+    import functools
+
+    @functools.wraps(method)
+    def call(self: StorePath, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except Exception as exc:
+            failure = _store_failure(self, exc)
+            if failure is exc:
+                raise
+            raise failure from exc
+
+    return call
+
+
 _options: dict[str, Any] = {}
 _cache_dir: str | None = None
 
@@ -146,12 +184,16 @@ class StoreStat:
 class _Listing:
     """One recursive listing of a folder: every path below it with its kind and size."""
 
-    def __init__(self, root: str, infos: Mapping[str, Mapping[str, Any]]) -> None:
+    def __init__(self, root: str, infos: Mapping[str, Mapping[str, Any]],
+                 root_kind: str | None = "directory") -> None:
         self.root = root
-        self.kind: dict[str, str] = {root: "directory"}
+        self.kind: dict[str, str] = {root: root_kind} if root_kind else {}
         self.size: dict[str, int] = {}
         for name, info in infos.items():
             name = name.rstrip("/")
+            if name == root and info.get("type") != "directory":  # the listed path is a file
+                self.kind[root] = "file"
+                self.size[root] = int(info.get("size") or 0)
             if name == root or not self.covers(name):
                 continue
             if info.get("type") == "directory":
@@ -221,8 +263,9 @@ class StorePath:
         return StorePath(self.fs, self.prefix, path, self._listing, self._anchor)
 
     def __truediv__(self, other: str | os.PathLike[str]) -> StorePath:
-        rel = PurePosixPath(os.fspath(other)).as_posix()
-        if rel.startswith("/") or is_uri(rel):
+        text = os.fspath(other)
+        rel = PurePosixPath(text).as_posix()
+        if rel.startswith("/") or is_uri(text):
             raise ValueError(f"cannot join an absolute path to {self}: {rel}")
         joined = posixpath.normpath(posixpath.join(self.path, rel))
         return self._with_path(joined)
@@ -300,33 +343,38 @@ class StorePath:
         return self.prefix.split("::")[-1][:-3].lower() in _PROCESS_LOCAL
 
     # -- listing ----------------------------------------------------------------------
+    @_guarded
     def listed(self) -> StorePath:
         """This folder with one recursive listing of everything below it attached: paths
         derived from the result answer ``exists``/``is_dir``/``is_file``/``iterdir``/``stat``
         from it (a snapshot: files written afterwards are not seen through it)."""
-        try:
-            infos = self.fs.find(self.path, withdirs=True, detail=True)
-        except OSError as exc:
-            raise InputUnreadable(f"cannot list the folder: {exc}", file=str(self)) from exc
-        return StorePath(self.fs, self.prefix, self.path, _Listing(self.path, infos),
-                         self._anchor)
+        infos = self.fs.find(self.path, withdirs=True, detail=True)
+        root_kind: str | None = "directory"
+        if not infos or self.path in infos:  # an empty folder, a file, or nothing at all
+            root_kind = ("directory" if self.fs.isdir(self.path)
+                         else "file" if self.fs.isfile(self.path) else None)
+        return StorePath(self.fs, self.prefix, self.path,
+                         _Listing(self.path, infos, root_kind), self._anchor)
 
     def _listed(self) -> _Listing | None:
         ls = self._listing
         return ls if ls is not None and ls.covers(self.path) else None
 
+    @_guarded
     def exists(self) -> bool:
         ls = self._listed()
         if ls is not None:
             return self.path in ls.kind
         return bool(self.fs.exists(self.path))
 
+    @_guarded
     def is_dir(self) -> bool:
         ls = self._listed()
         if ls is not None:
             return ls.kind.get(self.path) == "directory"
         return bool(self.fs.isdir(self.path))
 
+    @_guarded
     def is_file(self) -> bool:
         ls = self._listed()
         if ls is not None:
@@ -334,17 +382,18 @@ class StorePath:
         return bool(self.fs.isfile(self.path))
 
     def iterdir(self) -> Iterator[StorePath]:
+        return iter([self._with_path(n) for n in self._child_names()])
+
+    @_guarded
+    def _child_names(self) -> list[str]:
         ls = self._listed()
         if ls is not None:
             if ls.kind.get(self.path) != "directory":
                 raise NotADirectoryError(str(self))
-            names = ls.children.get(self.path, [])
-        else:
-            names = [(e["name"] if isinstance(e, dict) else e).rstrip("/")
-                     for e in self.fs.ls(self.path, detail=True)]
-            names = [n for n in names if n != self.path]
-        for n in names:
-            yield self._with_path(n)
+            return ls.children.get(self.path, [])
+        names = [(e["name"] if isinstance(e, dict) else e).rstrip("/")
+                 for e in self.fs.ls(self.path, detail=True)]
+        return [n for n in names if n != self.path]
 
     def glob(self, pattern: str) -> Iterator[StorePath]:
         """Paths below this folder matching ``pattern`` (``/``-separated; ``*``, ``?``,
@@ -359,6 +408,7 @@ class StorePath:
             if name.startswith(prefix) and _glob_match(name[len(prefix):].split("/"), want):
                 yield base._with_path(name)
 
+    @_guarded
     def stat(self) -> StoreStat:
         ls = self._listed()
         if ls is not None:
@@ -371,6 +421,7 @@ class StorePath:
                          mtime.timestamp() if hasattr(mtime, "timestamp") else float(mtime))
 
     # -- reading ----------------------------------------------------------------------
+    @_guarded
     def read_bytes(self) -> bytes:
         data: bytes = self.fs.cat_file(self.path)
         return data
@@ -378,11 +429,13 @@ class StorePath:
     def read_text(self, encoding: str = "utf-8", errors: str = "strict") -> str:
         return self.read_bytes().decode(encoding, errors)
 
+    @_guarded
     def read_range(self, start: int, end: int) -> bytes:
         """Bytes ``start`` to ``end`` (exclusive; fewer at the end of the file)."""
         data: bytes = self.fs.cat_file(self.path, start=start, end=end)
         return data
 
+    @_guarded
     def open(self, mode: str = "rb", encoding: str | None = None) -> IO[Any]:
         if "b" in mode:
             return self.fs.open(self.path, mode)
@@ -390,6 +443,7 @@ class StorePath:
         return io.TextIOWrapper(raw, encoding=encoding or "utf-8")
 
     # -- writing (one object each) ----------------------------------------------------
+    @_guarded
     def write_bytes(self, data: bytes) -> int:
         self.fs.pipe_file(self.path, bytes(data))
         return len(data)
@@ -397,11 +451,13 @@ class StorePath:
     def write_text(self, text: str, encoding: str = "utf-8") -> int:
         return self.write_bytes(text.encode(encoding))
 
+    @_guarded
     def mkdir(self, parents: bool = False, exist_ok: bool = False) -> None:
         """Folders exist on an object store once a file is in them; where the store has
         real folders (memory, local-like stores) they are made."""
         self.fs.makedirs(self.path, exist_ok=True)
 
+    @_guarded
     def unlink(self, missing_ok: bool = False) -> None:
         try:
             self.fs.rm_file(self.path)
@@ -409,6 +465,7 @@ class StorePath:
             if not missing_ok:
                 raise
 
+    @_guarded
     def remove_tree(self) -> None:
         """Delete this folder and everything below it (nothing when it is missing)."""
         if self.fs.exists(self.path):
