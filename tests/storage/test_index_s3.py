@@ -46,7 +46,7 @@ def test_index_from_s3_equals_local(s3: S3Server, s3_bucket: str, worlds: dict,
                                     layout: str, capsys: pytest.CaptureFixture[str]) -> None:
     folder, local_index = worlds[layout]
     s3.upload(folder, f"{s3_bucket}/world")
-    code, out, err = run_main(["index", f"{s3_bucket}/world", "-o", f"{s3_bucket}/world.index"],
+    code, _, err = run_main(["index", f"{s3_bucket}/world", "-o", f"{s3_bucket}/world.index"],
                               capsys)
     assert code == 0, err
     fs = s3.filesystem()
@@ -149,7 +149,7 @@ def test_a_mixed_index_is_refused(s3: S3Server, s3_bucket: str, worlds: dict) ->
     s3.upload(other, f"{s3_bucket}/other")
     build_index(f"{s3_bucket}/other", f"{s3_bucket}/b.index")
     fs.pipe_file(f"{base}/a.index/frames.parquet", fs.cat(f"{base}/b.index/frames.parquet"))
-    with pytest.raises(IvosError, match="frames.parquet"):
+    with pytest.raises(IvosError, match=r"frames\.parquet"):
         open_index(f"{s3_bucket}/a.index")
 
 
