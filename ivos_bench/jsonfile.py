@@ -13,9 +13,15 @@ from ivos_bench.storage import AnyPath, as_path
 def read_json_object(path: str | AnyPath) -> dict[str, Any]:
     """The JSON object in ``path``. Unreadable file or invalid JSON: InputUnreadable naming
     the file (and line, column); valid JSON that is not an object: IvosError."""
+    return read_json_object_bytes(path)[0]
+
+
+def read_json_object_bytes(path: str | AnyPath) -> tuple[dict[str, Any], bytes]:
+    """:func:`read_json_object` and the file's bytes (for a caller that also hashes them)."""
     path = as_path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
         raise InputUnreadable(f"cannot read: {reason}", file=path) from exc
@@ -26,4 +32,4 @@ def read_json_object(path: str | AnyPath) -> dict[str, Any]:
                               column=exc.colno) from exc
     if not isinstance(data, dict):
         raise IvosError("must hold a JSON object", file=path)
-    return data
+    return data, raw

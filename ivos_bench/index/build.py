@@ -148,6 +148,14 @@ def _image_size(path: AnyPath, data: bytes | None = None) -> tuple[int, int]:
         raise InputUnreadable(f"cannot read the image header: {exc}", file=path) from exc
 
 
+def _read_text_file(path: AnyPath) -> bytes:
+    """A small text file's bytes (way-points), read once for the fingerprint and the parser."""
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from exc
+
+
 def _read_mask(path: AnyPath, data: bytes) -> tuple[np.ndarray, str]:
     """Pixel values of a mask PNG (its bytes ``data``; palette indices, not colours) and
     the PIL mode."""
@@ -174,7 +182,7 @@ class _Builder:
         self.t = _Tables()
         self.fp = Fingerprint(data.root, data.layout)
         for f in data.meta_files:
-            self.fp.file("meta", f)
+            self.fp.file("meta", f, data.file_bytes.get(str(f)))
         if attribute_map:  # the regions' fields depend on it (absent: fingerprints as before)
             self.fp.line("attribute_map", json.dumps(attribute_map, sort_keys=True))
         self.seq_rows: list[dict[str, Any]] = []
@@ -203,7 +211,7 @@ class _Builder:
     def sequence(self, s: SequenceSource, parsed: ParsedRegions | None = None) -> None:
         self.fp.line("sequence", s.sequence_id)
         for f in s.meta_files:
-            self.fp.file("meta", f)
+            self.fp.file("meta", f, s.file_bytes.get(str(f)))
         names = [p.stem for p in s.frames]
         self.fp.frames([p.name for p in s.frames], s.frame_bytes)
         w, h = self._size(s)
@@ -338,8 +346,10 @@ class _Builder:
         limits_file = s.meta_files[0] if s.meta_files else None
         nan7 = [None] * 7
         if s.waypoints_path is not None:
-            self.fp.file("waypoints", s.waypoints_path)
-            wp = read_waypoints(s.waypoints_path, s.joint_limits, limits_file=limits_file)
+            data = _read_text_file(s.waypoints_path)
+            self.fp.file("waypoints", s.waypoints_path, data)
+            wp = read_waypoints(s.waypoints_path, s.joint_limits, limits_file=limits_file,
+                                data=data)
             for r, (t, q, line) in enumerate(zip(wp.t, wp.q, wp.lines, strict=True)):
                 self._traj_row(s, "waypoint", r, None, float(t), line, q.tolist(), nan7, nan7)
             times = s.start_time_s + np.arange(len(s.frames)) / s.fps
@@ -348,8 +358,10 @@ class _Builder:
                 self._traj_row(s, "sample", i, i, float(times[i]), None, pos[i].tolist(),
                                vel[i].tolist(), acc[i].tolist())
         if s.trajectory_path is not None:
-            self.fp.file("trajectory", s.trajectory_path)
-            tr = read_waypoints(s.trajectory_path, s.joint_limits, limits_file=limits_file)
+            data = _read_text_file(s.trajectory_path)
+            self.fp.file("trajectory", s.trajectory_path, data)
+            tr = read_waypoints(s.trajectory_path, s.joint_limits, limits_file=limits_file,
+                                data=data)
             for r, (t, q, line) in enumerate(zip(tr.t, tr.q, tr.lines, strict=True)):
                 self._traj_row(s, "recorded", r, None, float(t), line, q.tolist(), nan7, nan7)
         return True

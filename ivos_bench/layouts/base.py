@@ -54,6 +54,8 @@ class SequenceSource:
     imagesets: list[str] = field(default_factory=list)
     meta_files: list[AnyPath] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    #: str(path) -> bytes of files the loader read already (the fingerprint hashes them)
+    file_bytes: dict[str, bytes] = field(default_factory=dict)
 
 
 @dataclass
@@ -69,6 +71,8 @@ class LoadedDataset:
     warnings: list[str] = field(default_factory=list)
     meta_files: list[AnyPath] = field(default_factory=list)
     semantic_ids: dict[int, tuple[str, str | None]] = field(default_factory=dict)
+    #: str(path) -> bytes of files the loader read already (the fingerprint hashes them)
+    file_bytes: dict[str, bytes] = field(default_factory=dict)
     #: IVOS field -> the VIA region attribute it is read from (raw: dataset.json's
     #: ``attribute_map``; empty: the IVOS names)
     attribute_map: dict[str, str] = field(default_factory=dict)

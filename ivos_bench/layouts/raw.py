@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ivos_bench.errors import InputUnreadable, IvosError
-from ivos_bench.jsonfile import read_json_object
+from ivos_bench.jsonfile import read_json_object_bytes
 from ivos_bench.storage import AnyPath, StorePath, as_path, relative
 
 if TYPE_CHECKING:
@@ -49,6 +49,8 @@ class SessionFolder:
     annotation_path: AnyPath | None
     waypoints_path: AnyPath | None
     trajectory_path: AnyPath | None
+    #: the bytes of session.json as read (the fingerprint hashes them: no second read)
+    meta_bytes: bytes | None = None
 
     @property
     def meta_file(self) -> AnyPath:
@@ -96,12 +98,15 @@ def is_raw_root(root: AnyPath) -> bool:
 
 def read_dataset_meta(root: str | AnyPath) -> dict[str, Any]:
     """The parsed ``ROOT/dataset.json`` of a raw dataset."""
-    root = as_path(root)
-    data = read_json_object(root / DATASET_FILE)
+    return _dataset_meta(as_path(root))[0]
+
+
+def _dataset_meta(root: AnyPath) -> tuple[dict[str, Any], bytes]:
+    data, raw = read_json_object_bytes(root / DATASET_FILE)
     if data.get("layout") != "ivos-raw":
         raise IvosError(f'"layout" must be "ivos-raw", not {data.get("layout")!r}',
                         file=root / DATASET_FILE)
-    return data
+    return data, raw
 
 
 def dataset_attribute_map(root: AnyPath, meta: dict[str, Any]) -> dict[str, str]:
@@ -145,7 +150,7 @@ def read_session_folder(folder: AnyPath) -> SessionFolder:
     Raises InputUnreadable (file, line, column) for an unreadable ``session.json``, IvosError
     naming it when it is not an object or its ``annotation`` is not a plain file name.
     """
-    meta = read_json_object(folder / SESSION_FILE)
+    meta, meta_bytes = read_json_object_bytes(folder / SESSION_FILE)
     frames, sizes = list_frames(folder / FRAMES_DIR)
     ann_name = meta.get("annotation", DEFAULT_ANNOTATION)
     if not isinstance(ann_name, str) or not ann_name or "/" in ann_name or "\\" in ann_name:
@@ -158,7 +163,8 @@ def read_session_folder(folder: AnyPath) -> SessionFolder:
                          annotation_name=ann_name,
                          annotation_path=ann if ann.is_file() else None,
                          waypoints_path=wp if wp.is_file() else None,
-                         trajectory_path=tr if tr.is_file() else None)
+                         trajectory_path=tr if tr.is_file() else None,
+                         meta_bytes=meta_bytes)
 
 
 def read_session(root: AnyPath, folder: AnyPath, kind: str) -> RawSession:
@@ -184,18 +190,20 @@ def misplaced_session_files(root: AnyPath) -> list[AnyPath]:
     return sorted(p for p in root.glob(f"*/**/{SESSION_FILE}") if p.parent not in placed)
 
 
-def find_sessions(root: str | AnyPath) -> list[RawSession]:
+def find_sessions(root: str | AnyPath, *, checked: bool = False) -> list[RawSession]:
     """Every session of a raw dataset (:func:`session_folders`), sorted by sequence id.
 
     Raises InputUnreadable when ``root`` is not a raw dataset, IvosError (naming the file)
-    for an unreadable ``session.json``.
+    for an unreadable ``session.json``. ``checked``: the caller has read ``dataset.json``
+    with :func:`read_dataset_meta` already (it is not read again).
     """
     root = as_path(root)
     if not root.is_dir():
         raise InputUnreadable("no such folder", file=root)
     if not (root / DATASET_FILE).is_file():
         raise InputUnreadable(f"not an IVOS raw dataset: no {DATASET_FILE}", file=root)
-    read_dataset_meta(root)
+    if not checked:
+        read_dataset_meta(root)
     return [read_session(root, folder, kind) for folder, kind in session_folders(root)]
 
 
@@ -243,8 +251,12 @@ def load_raw(root: str | AnyPath) -> LoadedDataset:
     from ivos_bench.layouts.base import LoadedDataset, SequenceSource
 
     root = as_path(root)
-    sessions = find_sessions(root)
-    dmeta = read_dataset_meta(root)
+    if not root.is_dir():
+        raise InputUnreadable("no such folder", file=root)
+    if not (root / DATASET_FILE).is_file():
+        raise InputUnreadable(f"not an IVOS raw dataset: no {DATASET_FILE}", file=root)
+    dmeta, dmeta_bytes = _dataset_meta(root)
+    sessions = find_sessions(root, checked=True)
     warnings: list[str] = []
     seqs: list[SequenceSource] = []
     for s in sessions:
@@ -267,6 +279,7 @@ def load_raw(root: str | AnyPath) -> LoadedDataset:
             height=_size(s.meta, "height", meta_file), annotation_path=s.annotation_path,
             waypoints_path=s.waypoints_path, trajectory_path=s.trajectory_path,
             joint_limits=limits, meta_files=[meta_file],
+            file_bytes={} if s.meta_bytes is None else {str(meta_file): s.meta_bytes},
             extra={"objects": s.meta.get("objects"), "manipulated": s.meta.get("manipulated")},
             category=pf.get("category"), instance=pf.get("instance"),
             transformation=pf.get("transformation"), illumination=pf.get("illumination"),
@@ -276,4 +289,5 @@ def load_raw(root: str | AnyPath) -> LoadedDataset:
     name = dmeta.get("name") if isinstance(dmeta.get("name"), str) else root.name
     return LoadedDataset(layout="raw", name=str(name), root=root, sequences=seqs,
                          warnings=warnings, meta_files=[root / DATASET_FILE],
+                         file_bytes={str(root / DATASET_FILE): dmeta_bytes},
                          attribute_map=dataset_attribute_map(root, dmeta))

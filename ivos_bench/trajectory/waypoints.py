@@ -46,16 +46,18 @@ def _number(cell: str, file: AnyPath, line: int, column: int, name: str) -> floa
 
 def read_waypoints(path: str | AnyPath,
                    joint_limits: Sequence[Sequence[float]] | None = None,
-                   *, min_rows: int = 2, limits_file: str | AnyPath | None = None) -> Waypoints:
+                   *, min_rows: int = 2, limits_file: str | AnyPath | None = None,
+                   data: bytes | None = None) -> Waypoints:
     """Read and validate a way-point (or recorded trajectory) CSV file.
 
     ``joint_limits``: 7 ``[lo, hi]`` pairs in radians (session.json ``joint_limits_rad``);
     a value outside ``[lo, hi]`` is an error; ``limits_file`` (the session.json) is named
-    when the limits themselves are malformed. ``column`` in messages is 1-based.
+    when the limits themselves are malformed. ``column`` in messages is 1-based. ``data``:
+    the file's bytes when the caller has read them (the file is not read again).
     """
     path = as_path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = (path.read_bytes() if data is None else data).decode("utf-8")
     except OSError as exc:
         raise InputUnreadable(f"cannot read: {exc.strerror or exc}", file=path) from exc
     except UnicodeDecodeError:
