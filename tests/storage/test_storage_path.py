@@ -213,3 +213,14 @@ def test_listing_of_a_missing_folder_or_a_file() -> None:
     assert not missing.exists() and not missing.is_dir()
     one = (root / "a/d.bin").listed()
     assert one.is_file() and not one.is_dir() and one.stat().st_size == 2
+
+
+@pytest.mark.parametrize(("uri", "package", "extra"), [
+    ("gs://bucket/ivos", "gcsfs", "gcs"), ("az://container/ivos", "adlfs", "azure")])
+def test_a_missing_store_package_names_the_extra(uri: str, package: str, extra: str) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec(package) is not None:
+        pytest.skip(f"{package} is installed: the URI opens")
+    with pytest.raises(IvosError, match=rf"pip install 'ivos-bench\[{extra}\]'"):
+        as_path(uri)
