@@ -34,9 +34,9 @@ import os
 import posixpath
 import re
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
-from typing import IO, Any, Union
+from typing import IO, Any, Protocol, Union
 
 from ivos_bench.errors import InputUnreadable, IvosError
 
@@ -66,6 +66,42 @@ def configure(options: Mapping[str, Any] | None = None, cache_dir: str | Path | 
         _options.update(options)
     if cache_dir is not None:
         _cache_dir = str(cache_dir) if str(cache_dir) else None
+
+
+@dataclass(frozen=True)
+class StorageSettings:
+    """What :func:`configure` set in one process, in the form a worker process takes
+    (:func:`settings`, :func:`apply_settings`); picklable. The values may be credentials:
+    the repr shows the option names only, and nothing writes it to a file."""
+
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return f"StorageSettings(options={sorted(self.options)})"
+
+
+def settings() -> StorageSettings | None:
+    """This process's storage options (``--storage-option``) for its worker processes
+    (forkserver children, Dask workers do not share the client's memory), or None when
+    none are set (a worker then keeps its own). The local cache folder is not included:
+    it belongs to this process and machine."""
+    return StorageSettings(dict(_options)) if _options else None
+
+
+def apply_settings(given: StorageSettings | None) -> None:
+    """Make ``given`` (from :func:`settings` in the client) this process's storage options;
+    None changes nothing."""
+    if given is not None:
+        configure(given.options)
+
+
+def settings_token() -> str:
+    """A short digest of the current options (in-memory cache keys: an index opened with
+    other options, e.g. other credentials, is another entry). Not the options themselves."""
+    import hashlib
+
+    text = json.dumps(_options, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
 def parse_storage_option(text: str) -> tuple[str, Any]:
@@ -506,6 +542,66 @@ def output_dir(dest: str | AnyPath, *, force: bool = False, commit: str | None =
     except BaseException:
         dest.remove_tree()
         raise
+
+
+def remove_tree(path: AnyPath) -> None:
+    """Delete a folder and everything below it, local or in a store (nothing when it is
+    missing)."""
+    if isinstance(path, StorePath):
+        path.remove_tree()
+    else:
+        import shutil
+
+        shutil.rmtree(path, ignore_errors=True)
+
+
+class StoreWriter:
+    """:class:`ivos_bench.atomic.AtomicWriter`'s interface for a folder in a store:
+    :meth:`write` keeps a file's data, :meth:`sync` uploads the batch, one object per file
+    (concurrently where the filesystem can, as s3fs does). An object is whole or absent, so
+    a reader sees the old file or the new one; as with AtomicWriter, record that the files
+    are there (e.g. in run.json) only after :meth:`sync` returned."""
+
+    def __init__(self, root: StorePath) -> None:
+        self.root = root
+        self._staged: dict[str, bytes] = {}
+
+    def write(self, rel: str | os.PathLike[str], data: bytes) -> StorePath:
+        """Stage ``data`` for ``root / rel`` (uploaded by :meth:`sync`); returns that path.
+        Staging a path again replaces its data."""
+        path = self.root / rel
+        self._staged[path.path] = bytes(data)
+        return path
+
+    def sync(self) -> None:
+        """Upload the staged files. On an error the batch is dropped (files uploaded before
+        it stay, as AtomicWriter's renamed files do)."""
+        staged, self._staged = self._staged, {}
+        if len(staged) == 1:
+            ((path, data),) = staged.items()
+            self.root.fs.pipe_file(path, data)
+        elif staged:
+            self.root.fs.pipe(staged)
+
+
+class BatchWriter(Protocol):
+    """Writes files below a folder in batches: ``write(rel, data)`` stages, ``sync()``
+    publishes."""
+
+    def write(self, rel: str, data: bytes) -> Any: ...
+
+    def sync(self) -> None: ...
+
+
+def batch_writer(root: AnyPath) -> BatchWriter:
+    """The writer of many files below ``root`` published in batches (``write`` then
+    ``sync``): :class:`ivos_bench.atomic.AtomicWriter` on a local disk, :class:`StoreWriter`
+    in a store."""
+    if isinstance(root, StorePath):
+        return StoreWriter(root)
+    from ivos_bench.atomic import AtomicWriter
+
+    return AtomicWriter(root)
 
 
 def arrow_filesystem(path: AnyPath) -> tuple[Any, str]:

@@ -67,6 +67,25 @@ def _set_storage_cache(ctx: click.Context, param: click.Parameter, value: str | 
         configure(cache_dir=value)
 
 
+class FolderOrUri(click.ParamType):
+    """A folder argument that may also be a URI (``s3://bucket/ivos.index``): a URI is
+    passed on as it is (the command opens it and names it in its errors), a local path is
+    checked as ``click.Path(file_okay=False, exists=exists)`` checks it."""
+
+    name = "folder"
+
+    def __init__(self, exists: bool = False) -> None:
+        self._path = click.Path(exists=exists, file_okay=False)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+                ) -> str:
+        from ivos_bench.storage import is_uri
+
+        if is_uri(value):
+            return str(value)
+        return str(self._path.convert(value, param, ctx))
+
+
 def storage_options(func: F) -> F:
     """Add ``--storage-option KEY=VALUE`` (repeatable) and ``--storage-cache DIR`` to a
     command whose paths may be URIs (``s3://``, ``gs://``, ``az://``, ``memory://``;

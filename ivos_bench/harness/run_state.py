@@ -7,6 +7,11 @@ unit), merges a shared sequence once every unit of it has finished, and rewrites
 after each, so that ``--resume`` redoes neither a finished unit nor a finished sequence.
 :meth:`RunState.accept` and :meth:`RunState.accept_part` may be called from two threads
 (the runner publishes a unit while the next one runs); they take turns.
+
+``RUN_DIR`` is a local folder (files published by :class:`ivos_bench.atomic.AtomicWriter`:
+temp file, fsync, rename) or a folder in a store (:class:`ivos_bench.storage.StoreWriter`:
+one object per file). Either way run.json, the commit record, is written after the files
+it lists.
 """
 
 from __future__ import annotations
@@ -15,13 +20,12 @@ import datetime as _dt
 import io
 import threading
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from ivos_bench import run_folder as rf
-from ivos_bench.atomic import AtomicWriter, write_bytes
 from ivos_bench.harness.merge import merge_sequence
 from ivos_bench.harness.worker import PartKey, SequencePart, UnitResult
+from ivos_bench.storage import AnyPath, StorePath, arrow_filesystem, batch_writer, write_bytes
 
 
 def now_utc() -> str:
@@ -37,6 +41,13 @@ def scores_frame(parts: Sequence[Any]) -> Any:
 
     parts = [p for p in parts if len(p)]
     return sort_scores(pd.concat(parts, ignore_index=True)) if parts else empty_scores()
+
+
+def _read_parquet(path: AnyPath) -> Any:
+    import pandas as pd
+
+    fs, where = arrow_filesystem(path)
+    return pd.read_parquet(where) if fs is None else pd.read_parquet(where, filesystem=fs)
 
 
 def parquet_bytes(df: Any, metadata: dict[str, str] | None = None) -> bytes:
@@ -57,7 +68,7 @@ class RunState:
     """``RUN_DIR`` and its run.json (``run``; keys starting with ``_`` stay private) for
     the plan's ``units``; ``coverage``: ``ivos_bench.harness.plan.coverage(units)``."""
 
-    def __init__(self, run_dir: Path, run: dict[str, Any], units: Sequence[Any],
+    def __init__(self, run_dir: AnyPath, run: dict[str, Any], units: Sequence[Any],
                  coverage: dict[str, list[tuple[int, int]]]) -> None:
         self.dir = run_dir
         self.run = run
@@ -65,8 +76,28 @@ class RunState:
         self.coverage = coverage
         self.parts: dict[int, Any] = {}  # ordinal -> scores of a done unit
         self.partials: dict[int, list[Any]] = {}  # ordinal -> scores of its finished sequences
-        self.writer = AtomicWriter(run_dir)
+        self.writer = batch_writer(run_dir)
         self._lock = threading.Lock()  # accept / accept_part: one at a time
+        # in a store: the prediction frames per sequence (names), kept as they are written
+        # instead of listing every sequence's folder at every save; seeded by one listing
+        self._predicted: dict[str, set[str]] | None = None
+        if isinstance(run_dir, StorePath):
+            self._predicted = {}
+            folder = run_dir / rf.PREDICTIONS
+            if folder.is_dir():
+                for path in folder.listed().glob("**/*.png"):
+                    self._note(path.relative_to(run_dir).as_posix())
+
+    def _write(self, rel: str, data: bytes) -> None:
+        self.writer.write(rel, data)
+        self._note(rel)
+
+    def _note(self, rel: str) -> None:
+        """Count ``rel`` if it is a prediction (stores only)."""
+        head = rf.PREDICTIONS + "/"
+        if self._predicted is not None and rel.startswith(head) and rel.endswith(".png"):
+            seq, _, name = rel[len(head):].rpartition("/")
+            self._predicted.setdefault(seq, set()).add(name)
 
     def public(self) -> dict[str, Any]:
         """run.json as written (the private ``_`` keys left out)."""
@@ -97,30 +128,35 @@ class RunState:
         states = [self.run["units"][o]["status"] for o in ords]
         status = "pending" if "pending" in states else "partial" if "failed" in states else "done"
         frames = 0
-        folder = self.dir / rf.PREDICTIONS / seq
-        if folder.is_dir():
+        if self._predicted is not None:
+            frames = len(self._predicted.get(seq, ()))
+        elif (folder := self.dir / rf.PREDICTIONS / seq).is_dir():
             frames = sum(1 for p in folder.iterdir() if p.suffix == ".png")
         return {"units": ords, "status": status, "frames": frames}
 
     def load_parts(self) -> None:
         """Read the score rows of the units, and of the sequences of unfinished units,
-        done before a resume; a unit (or sequence) whose rows are lost is redone."""
-        import pandas as pd
-
+        done before a resume; a unit (or sequence) whose rows are lost is redone. In a
+        store, one listing of ``units/`` answers which files are there."""
+        base: AnyPath = self.dir
+        if isinstance(base, StorePath) and any(
+                e["status"] == "done" or e.get("sequences_done") for e in self.run["units"]):
+            units = base / rf.UNITS
+            base = units.listed().parent if units.is_dir() else base
         for e in self.run["units"]:
             ordinal = e["ordinal"]
             if e["status"] == "done":
-                path = self.dir / rf.unit_scores_file(ordinal)
+                path = base / rf.unit_scores_file(ordinal)
                 if path.is_file():
-                    self.parts[ordinal] = pd.read_parquet(path)
+                    self.parts[ordinal] = _read_parquet(path)
                     continue
                 e["status"] = "pending"  # bookkeeping lost: run it again
                 e["sequences_done"] = []
             kept = []
             for done in e.get("sequences_done") or []:
-                path = self.dir / rf.unit_part_file(ordinal, int(done["part"]))
+                path = base / rf.unit_part_file(ordinal, int(done["part"]))
                 if path.is_file():
-                    self.partials.setdefault(ordinal, []).append(pd.read_parquet(path))
+                    self.partials.setdefault(ordinal, []).append(_read_parquet(path))
                     kept.append(done)
             e["sequences_done"] = kept
 
@@ -137,7 +173,7 @@ class RunState:
     def _accept_part(self, part: SequencePart) -> None:
         entry = self.run["units"][part.ordinal]
         for rel, data in part.files:
-            self.writer.write(rel, data)
+            self._write(rel, data)
         self.writer.sync()
         rows = scores_frame(part.scores)
         done = entry.setdefault("sequences_done", [])
@@ -159,7 +195,7 @@ class RunState:
                      timings=result.timings, peak_rss_mib=result.peak_rss_mib)
         if result.status == "done":
             for rel, data in result.files:
-                self.writer.write(rel, data)
+                self._write(rel, data)
             self.writer.sync()
             partials = self.partials.pop(result.ordinal, [])
             # one table from the worker is sorted and typed already (SequenceScorer.take)
@@ -180,8 +216,10 @@ class RunState:
             return
         if any(self.run["units"][o]["status"] == "pending" for o, _ in cover):
             return
-        merge_sequence(self.dir, seq, [(o, lab) for o, lab in cover
-                                       if self.run["units"][o]["status"] == "done"])
+        written = merge_sequence(self.dir, seq, [(o, lab) for o, lab in cover
+                                                 if self.run["units"][o]["status"] == "done"])
+        for rel in written:
+            self._note(rel)
 
     def write_scores(self) -> Any:
         """Write ``scores.parquet`` of every done unit; returns the table."""

@@ -4,7 +4,9 @@ prepare ``RUN_DIR`` (fresh, or resumed), dispatch the units to an executor, fina
 The client alone writes ``RUN_DIR`` (:class:`~ivos_bench.harness.run_state.RunState`):
 each file atomically, then ``run.json`` after every finished unit, so an interrupted run
 keeps its finished units and ``--resume`` does the rest. Sequences that several units
-predict are merged once all of them have finished.
+predict are merged once all of them have finished. The index and ``RUN_DIR`` may be
+folders or URIs (``s3://...``; docs/runs.md, "Run folders in object storage"): workers
+read the frames through the index, the client writes ``RUN_DIR``.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from ivos_bench.harness.report import RunProgress
 from ivos_bench.harness.run_state import RunState, now_utc
 from ivos_bench.harness.worker import UnitTask
 from ivos_bench.index.selection import Selection
+from ivos_bench.storage import AnyPath, StorePath, as_path, settings
 from ivos_bench.version import git_commit
 from ivos_bench.vocab import EXECUTORS, PROTOCOLS
 
@@ -48,7 +51,7 @@ class RunResult:
     ``all``, then one per split: DAVIS statistics, the IVOS mIoU, FBMS P/R/F); ``run``:
     run.json."""
 
-    run_dir: Path
+    run_dir: AnyPath
     run: dict[str, Any]
     scores: Any
     per_split: Any
@@ -71,7 +74,8 @@ class _Request:
     params: dict[str, Any]
 
 
-def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_dir: str | Path,
+def run_segmenter(index_path: str | AnyPath | Any, spec: str, protocol: str,
+                  out_dir: str | AnyPath,
                   selection: Any = None, params: Mapping[str, Any] | None = None,
                   workers: int = 1, executor: str = "local", address: str | None = None,
                   worker_index: str | None = None, resume: bool = False, force: bool = False,
@@ -80,7 +84,9 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
                   log: Callable[[str], None] | None = None,
                   units: Sequence[Any] | None = None) -> RunResult:
     """Run segmenter ``spec`` under ``protocol`` on ``selection`` of the index at
-    ``index_path`` and write ``out_dir`` (docs/runs.md).
+    ``index_path`` and write ``out_dir`` (docs/runs.md). Both may be local folders or URIs
+    (``s3://bucket/ivos.index``, ``memory://...``), opened with the storage options of
+    :func:`ivos_bench.storage.configure`, which the workers get too.
 
     ``params``: Config values (text or Python values); ``executor``: ``local`` (``workers``
     processes; 1 = in this process) or ``dask`` (``address`` of a scheduler, or a
@@ -98,7 +104,10 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
     sel = Selection.coerce(selection)
     planned = _plan(idx, index, protocol, sel, units)
     uids = unit_ids(planned)
-    run_dir = Path(out_dir)
+    run_dir = as_path(out_dir)
+    task_index = str(worker_index) if worker_index else str(index)
+    if executor == "dask" or workers > 1:
+        _check_shareable(task_index)
     new = _new_record(request, idx, index, sel, seed, uids, planned,
                       {"executor": executor, "workers": workers, "address": address,
                        "worker_index": worker_index, "save_probabilities": save_probabilities,
@@ -112,12 +121,12 @@ def run_segmenter(index_path: str | Path | Any, spec: str, protocol: str, out_di
     try:
         if old is not None:
             _carry_over(old, new)
-        run_dir.mkdir(parents=True, exist_ok=True)
+        if isinstance(run_dir, Path):  # in a store, folders exist by the objects in them
+            run_dir.mkdir(parents=True, exist_ok=True)
         state = RunState(run_dir, new, planned, coverage(planned))
         state.load_parts()
         state.save()
-        tasks = _tasks(state, request, uids, str(worker_index) if worker_index else str(index),
-                       executor)
+        tasks = _tasks(state, request, uids, task_index, executor)
         scores = _dispatch(state, tasks, executor_obj, uids, progress, log,
                            live=executor == "local" and workers == 1, t_start=t_start)
     finally:
@@ -153,22 +162,35 @@ def _check_executor_args(executor: str, workers: int, address: str | None) -> No
         raise IvosError("--address is for --executor dask")
 
 
-def _open(index_path: str | Path | Any) -> tuple[Any, Path]:
-    """The open index and its absolute path (an already open index is shared with this
-    process's workers)."""
-    if isinstance(index_path, (str, Path)):
+def _open(index_path: str | AnyPath | Any) -> tuple[Any, AnyPath]:
+    """The open index and its absolute path or URI (an already open index is shared with
+    this process's workers)."""
+    if isinstance(index_path, (str, Path, StorePath)):
         from ivos_bench import open_index
 
-        path = Path(index_path).resolve()
+        path = _absolute(as_path(index_path))
         return open_index(path), path
     share_index(index_path)
-    return index_path, Path(index_path.path).resolve()
+    return index_path, _absolute(as_path(index_path.path))
+
+
+def _absolute(path: AnyPath) -> AnyPath:
+    return path.resolve() if isinstance(path, Path) else path
+
+
+def _check_shareable(task_index: str) -> None:
+    """Refuse an index other processes cannot open (``memory://``) for worker processes."""
+    where = as_path(task_index)
+    if isinstance(where, StorePath) and where.process_local:
+        raise IvosError("this index lives in the memory of this process; worker processes "
+                        "cannot open it: use the in-process executor (--workers 1) or an "
+                        "index they can read (a folder, s3://...)", file=where)
 
 
 # ------------------------------------------------------------------------------- plan
 
 
-def _plan(idx: Any, index: Path, protocol: str, sel: Selection,
+def _plan(idx: Any, index: AnyPath, protocol: str, sel: Selection,
           units: Sequence[Any] | None) -> list[Any]:
     if units is None:
         from ivos_bench.index.protocols import plan
@@ -201,7 +223,7 @@ def _unit_entry(ordinal: int, uid: str, unit: Any, seed: int) -> dict[str, Any]:
             "peak_rss_mib": None, "sequences_done": []}
 
 
-def _new_record(request: _Request, idx: Any, index: Path, sel: Selection, seed: int,
+def _new_record(request: _Request, idx: Any, index: AnyPath, sel: Selection, seed: int,
                 uids: list[str], units: list[Any], options: dict[str, Any]) -> dict[str, Any]:
     """run.json of a fresh run (docs/runs.md), every unit pending."""
     info = idx.info
@@ -229,11 +251,11 @@ def _new_record(request: _Request, idx: Any, index: Path, sel: Selection, seed: 
 # ------------------------------------------------------------------- prepare / resume
 
 
-def _prepare_dir(run_dir: Path, resume: bool, force: bool) -> dict[str, Any] | None:
+def _prepare_dir(run_dir: AnyPath, resume: bool, force: bool) -> dict[str, Any] | None:
     """Check/clear ``run_dir``; return the old run.json for ``resume`` (None: fresh run)."""
     if run_dir.exists() and not run_dir.is_dir():
         raise IvosError("exists and is not a folder", file=run_dir)
-    if not run_dir.exists() or not any(run_dir.iterdir()):
+    if not run_dir.is_dir() or not any(run_dir.iterdir()):
         return None
     run_json = run_dir / rf.RUN_JSON
     if resume:
@@ -247,7 +269,11 @@ def _prepare_dir(run_dir: Path, resume: bool, force: bool) -> dict[str, Any] | N
         if not run_json.is_file():
             raise IvosError("refusing to delete a non-empty folder that is not a run "
                             "(no run.json)", file=run_dir)
-        shutil.rmtree(run_dir)
+        if isinstance(run_dir, StorePath):
+            run_json.unlink()  # first: no reader takes the folder for a run from here on
+            run_dir.remove_tree()
+        else:
+            shutil.rmtree(run_dir)
         return None
     raise IvosError("exists and is not empty: use --resume to finish it or --force to replace it",
                     file=run_dir)
@@ -259,7 +285,8 @@ def _get(d: Mapping[str, Any], dotted: str) -> Any:
     return d
 
 
-def _check_resumable(old: Mapping[str, Any], new: Mapping[str, Any], run_dir: Path) -> None:
+def _check_resumable(old: Mapping[str, Any], new: Mapping[str, Any], run_dir: AnyPath
+                     ) -> None:
     for key in _IDENTITY:
         if _get(old, key) != _get(new, key):
             raise IvosError(f"cannot resume: {key} differs (run has {_get(old, key)!r}, "
@@ -295,6 +322,7 @@ def _tasks(state: RunState, request: _Request, uids: list[str], task_index: str,
            executor: str) -> list[UnitTask]:
     """A task for every unit not done yet."""
     run, units = state.run, state.units
+    storage = settings()  # the workers' copy of --storage-option (never in run.json)
     merge = frozenset(s for s, c in state.coverage.items() if len(c) > 1)
     return [UnitTask(ordinal=i, unit_id=uids[i], unit=units[i], protocol=request.protocol,
                      index_path=task_index, spec=request.resolved.portable_spec,
@@ -303,7 +331,7 @@ def _tasks(state: RunState, request: _Request, uids: list[str], task_index: str,
                      merge_sequences=merge,
                      save_probabilities=run["options"]["save_probabilities"],
                      save_pseudo_labels=run["options"]["save_pseudo_labels"],
-                     done=state.done_sequences(i))
+                     done=state.done_sequences(i), storage=storage)
             for i, e in enumerate(run["units"]) if e["status"] != "done"]
 
 
@@ -358,5 +386,21 @@ def _finalise(state: RunState) -> None:
     failed = any(e["status"] == "failed" for e in run["units"])
     run["status"] = "failed" if failed else "complete"
     if not failed:
+        _drop_staging(state)
+
+
+def _drop_staging(state: RunState) -> None:
+    """Remove the staged probabilities of every unit (in a store: one listing says which
+    units have any)."""
+    run_dir = state.dir
+    if isinstance(run_dir, Path):
         for i in range(len(state.units)):
-            shutil.rmtree(state.dir / rf.staging_folder(i), ignore_errors=True)
+            shutil.rmtree(run_dir / rf.staging_folder(i), ignore_errors=True)
+        return
+    units = run_dir / rf.UNITS
+    if not units.is_dir():
+        return
+    listed = units.listed().parent
+    for i in range(len(state.units)):
+        if (listed / rf.staging_folder(i)).is_dir():
+            (run_dir / rf.staging_folder(i)).remove_tree()

@@ -37,6 +37,7 @@ from ivos_bench.harness.plan import taught_objects, unit_seed
 from ivos_bench.harness.post import FramePost
 from ivos_bench.png import encode_grey_png
 from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
+from ivos_bench.storage import StorageSettings, apply_settings
 
 #: A finished evaluated sequence of a unit: (the object it was taught, None for the whole
 #: unit; the sequence id). ``UnitTask.done`` lists those a resumed unit skips.
@@ -45,9 +46,13 @@ PartKey = tuple[int | None, str]
 
 @dataclass(frozen=True)
 class UnitTask:
-    """Everything a worker needs to run one unit (picklable). ``done``: evaluated
-    sequences finished before an interruption, not segmented again (the unit is still
-    taught, deterministically from its seed)."""
+    """Everything a worker needs to run one unit (picklable). ``index_path``: a folder or
+    a URI the worker can open; ``storage``: the client's storage options
+    (:func:`ivos_bench.storage.settings`), applied in the worker before it opens the index
+    (worker processes do not see the client's ``--storage-option``s; they may hold
+    credentials and are never written anywhere); ``done``: evaluated sequences finished
+    before an interruption, not segmented again (the unit is still taught,
+    deterministically from its seed)."""
 
     ordinal: int
     unit_id: str
@@ -62,6 +67,7 @@ class UnitTask:
     save_probabilities: bool = False
     save_pseudo_labels: bool = False
     done: frozenset[PartKey] = frozenset()
+    storage: StorageSettings | None = None
 
 
 @dataclass
@@ -161,6 +167,7 @@ def execute_unit(task: UnitTask, idx: Any = None,
     post: FramePost | None = None
     try:
         if idx is None:
+            apply_settings(task.storage)
             idx = open_index_cached(task.index_path)
         _warm(idx)
         post = FramePost(idx, task.ordinal, task.save_probabilities, result.files,
