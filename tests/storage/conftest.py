@@ -1,10 +1,13 @@
 """Fixtures of the object-storage tests: ``s3`` (a moto S3 server for the session, its
-environment set while the session runs) and ``s3_bucket`` (a fresh bucket per test)."""
+environment set while the session runs), ``s3_bucket`` (a fresh bucket per test),
+``tiny_world`` (the tiny synthetic world and its index on the local disk) and
+``storage_settings`` (restores the storage options a test configures)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from s3_server import S3Server
@@ -32,3 +35,27 @@ def s3() -> Iterator[S3Server]:
 def s3_bucket(s3: S3Server) -> str:
     """``s3://<a new bucket>``."""
     return f"s3://{s3.bucket()}"
+
+
+@pytest.fixture(scope="session")
+def tiny_world(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """The tiny synthetic world (seed 0) and its index, on the local disk."""
+    from ivos_bench.index.build import build_index
+    from ivos_bench.synth import generate
+
+    base = tmp_path_factory.mktemp("tiny")
+    generate(base / "world", "tiny", 0, progress=False)
+    build_index(base / "world", base / "world.index", progress=False)
+    return base / "world", base / "world.index"
+
+
+@pytest.fixture
+def storage_settings() -> Iterator[None]:
+    """For a test that configures :mod:`ivos_bench.storage` (``--storage-option``): the
+    options as they were are put back afterwards."""
+    from ivos_bench import storage
+
+    saved = storage.settings()
+    yield
+    storage.configure(saved.options if saved is not None else {})
+
