@@ -59,3 +59,17 @@ def storage_settings() -> Iterator[None]:
     yield
     storage.configure(saved.options if saved is not None else {})
 
+
+
+@pytest.fixture(scope="session")
+def local_run(tiny_world: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory
+              ) -> Path:
+    """The reference RUN_DIR: the ``motion`` segmenter (its predictions depend on the
+    frames' pixels) under hri on the tiny world, probabilities saved, index and dataset
+    on the local disk."""
+    from ivos_bench.harness import run_segmenter
+
+    out = tmp_path_factory.mktemp("local") / "run"
+    assert run_segmenter(tiny_world[1], "motion", "hri", out, progress=False,
+                         save_probabilities=True).ok
+    return out

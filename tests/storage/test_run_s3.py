@@ -20,7 +20,7 @@ from ivos_bench import run_folder as rf
 from ivos_bench.errors import IvosError
 from ivos_bench.harness import run_segmenter
 
-SPEC = "motion"
+SPEC = "motion"  # as the local_run fixture runs it
 PLUGINS = Path(__file__).resolve().parents[1] / "harness" / "plugin_fixtures.py"
 REPO = Path(__file__).resolve().parents[2]
 
@@ -34,16 +34,6 @@ def s3_world(s3: S3Server, tiny_world: tuple[Path, Path]) -> str:
     subprocess.run([sys.executable, "-m", "ivos_bench", "index", f"{bucket}/world", "-o",
                     f"{bucket}/world.index"], check=True, capture_output=True, env=_env())
     return bucket
-
-
-@pytest.fixture(scope="module")
-def local_run(tiny_world: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory
-              ) -> dict[str, str]:
-    """Digests of the run on the local disk, index and dataset local."""
-    out = tmp_path_factory.mktemp("local") / "run"
-    assert run_segmenter(tiny_world[1], SPEC, "hri", out, progress=False,
-                         save_probabilities=True).ok
-    return run_digest(out)
 
 
 def _env(**changes: str | None) -> dict[str, str]:
@@ -63,20 +53,20 @@ def _download(s3: S3Server, uri: str, dest: Path) -> Path:
 
 
 def test_run_reads_the_index_in_s3_and_writes_a_local_run_dir(
-        s3_world: str, local_run: dict[str, str], tmp_path: Path,
+        s3_world: str, local_run: Path, tmp_path: Path,
         capsys: pytest.CaptureFixture[str]) -> None:
     index = f"{s3_world}/world.index"
     code, _out, err = run_main(["run", index, "--segmenter", SPEC, "--protocol", "hri",
                                "--save-probabilities", "-o", str(tmp_path / "run")], capsys)
     assert code == 0, err
-    assert run_digest(tmp_path / "run") == local_run
+    assert run_digest(tmp_path / "run") == run_digest(local_run)
     run = rf.read_run_json(tmp_path / "run")
     assert run["dataset"]["index_path"] == index  # the URI as given, nothing more
 
 
 @pytest.mark.parametrize("workers", [1, 2])
 def test_run_dir_in_s3_has_the_bytes_of_a_local_run(
-        s3: S3Server, s3_world: str, local_run: dict[str, str], tmp_path: Path,
+        s3: S3Server, s3_world: str, local_run: Path, tmp_path: Path,
         capsys: pytest.CaptureFixture[str], workers: int) -> None:
     out_uri = f"{s3_world}/runs/w{workers}"
     code, out, err = run_main(["run", f"{s3_world}/world.index", "--segmenter", SPEC,
@@ -86,7 +76,7 @@ def test_run_dir_in_s3_has_the_bytes_of_a_local_run(
     assert f"wrote {out_uri}" in out
     assert rf.read_run_json(out_uri)["status"] == "complete"
     assert len(rf.read_scores(out_uri))
-    assert run_digest(_download(s3, out_uri, tmp_path / "got")) == local_run
+    assert run_digest(_download(s3, out_uri, tmp_path / "got")) == run_digest(local_run)
 
 
 def test_a_missing_local_index_is_named(tmp_path: Path,
@@ -98,7 +88,7 @@ def test_a_missing_local_index_is_named(tmp_path: Path,
 
 
 def test_storage_options_reach_worker_processes_and_never_the_run_dir(
-        s3: S3Server, s3_world: str, local_run: dict[str, str], tmp_path: Path) -> None:
+        s3: S3Server, s3_world: str, local_run: Path, tmp_path: Path) -> None:
     """The endpoint and the credentials come only from --storage-option (the environment
     points at a closed port and holds none), so the forkserver workers read the frames
     with what the client sent them; the secret is in no byte of RUN_DIR nor the output."""
@@ -114,7 +104,7 @@ def test_storage_options_reach_worker_processes_and_never_the_run_dir(
         capture_output=True, env=env, timeout=120)
     assert proc.returncode == 0, proc.stderr.decode()
     got = _download(s3, out_uri, tmp_path / "got")
-    assert run_digest(got) == local_run
+    assert run_digest(got) == run_digest(local_run)
     assert secret.encode() not in proc.stdout + proc.stderr
     files = [p for p in got.rglob("*") if p.is_file()]
     assert files and not [p for p in files if secret.encode() in p.read_bytes()]

@@ -17,7 +17,7 @@ from ivos_bench.storage import StorePath, as_path
 
 pytest.importorskip("fsspec")
 
-SPEC = "motion"
+SPEC = "motion"  # as the local_run fixture runs it
 
 
 def _memory(stem: str) -> str:
@@ -31,36 +31,27 @@ def _download(uri: str, dest: Path) -> Path:
     return dest
 
 
-@pytest.fixture(scope="module")
-def local_run(tiny_world: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory
-              ) -> tuple[Path, dict[str, str]]:
-    out = tmp_path_factory.mktemp("local") / "run"
-    assert run_segmenter(tiny_world[1], SPEC, "hri", out, progress=False,
-                         save_probabilities=True).ok
-    return out, run_digest(out)
-
-
 def test_run_dir_in_a_store_has_the_bytes_of_a_local_run(
-        tiny_world: tuple[Path, Path], local_run: tuple[Path, dict[str, str]],
+        tiny_world: tuple[Path, Path], local_run: Path,
         tmp_path: Path) -> None:
     uri = _memory("run")
     result = run_segmenter(tiny_world[1], SPEC, "hri", uri, progress=False,
                            save_probabilities=True)
     assert result.ok and str(result.run_dir) == uri
     got = _download(uri, tmp_path / "got")
-    assert run_digest(got) == local_run[1]
+    assert run_digest(got) == run_digest(local_run)
     # the same files, bookkeeping included (staged probabilities dropped at the end)
     assert sorted(p.relative_to(got).as_posix() for p in got.rglob("*") if p.is_file()) == \
-        sorted(p.relative_to(local_run[0]).as_posix()
-               for p in local_run[0].rglob("*") if p.is_file())
+        sorted(p.relative_to(local_run).as_posix()
+               for p in local_run.rglob("*") if p.is_file())
     run = rf.read_run_json(uri)
-    local = rf.read_run_json(local_run[0])
+    local = rf.read_run_json(local_run)
     assert run["sequences"] == local["sequences"]  # frames counted without a listing each
     assert run["status"] == "complete"
 
 
 def test_an_index_in_memory_is_run_in_process_and_refused_for_worker_processes(
-        tiny_world: tuple[Path, Path], local_run: tuple[Path, dict[str, str]],
+        tiny_world: tuple[Path, Path], local_run: Path,
         tmp_path: Path) -> None:
     from ivos_bench.index.build import build_index
 
@@ -69,7 +60,7 @@ def test_an_index_in_memory_is_run_in_process_and_refused_for_worker_processes(
     result = run_segmenter(index, SPEC, "hri", tmp_path / "run", progress=False,
                            save_probabilities=True)
     assert result.run["dataset"]["index_path"] == index
-    assert run_digest(tmp_path / "run") == local_run[1]
+    assert run_digest(tmp_path / "run") == run_digest(local_run)
     with pytest.raises(IvosError, match="lives in the memory of this process") as exc:
         run_segmenter(index, SPEC, "hri", tmp_path / "run2", progress=False, workers=2)
     assert index in str(exc.value)
@@ -77,7 +68,7 @@ def test_an_index_in_memory_is_run_in_process_and_refused_for_worker_processes(
 
 
 def test_force_replaces_a_run_in_a_store_and_never_a_folder_that_is_not_one(
-        tiny_world: tuple[Path, Path], local_run: tuple[Path, dict[str, str]],
+        tiny_world: tuple[Path, Path], local_run: Path,
         tmp_path: Path) -> None:
     uri = _memory("forced")
     stray = as_path(uri) / "notes.txt"
@@ -94,4 +85,4 @@ def test_force_replaces_a_run_in_a_store_and_never_a_folder_that_is_not_one(
     result = run_segmenter(tiny_world[1], SPEC, "hri", uri, progress=False, force=True,
                            save_probabilities=True)
     assert result.ok and not stale.exists()
-    assert run_digest(_download(uri, tmp_path / "got")) == local_run[1]
+    assert run_digest(_download(uri, tmp_path / "got")) == run_digest(local_run)
