@@ -127,9 +127,11 @@ def is_uri(value: object) -> bool:
     return isinstance(value, str) and _SCHEME.match(value) is not None
 
 
-def as_path(value: str | os.PathLike[str] | StorePath) -> AnyPath:
+def as_path(value: str | os.PathLike[str] | StorePath, *, cached: bool = True) -> AnyPath:
     """A local :class:`~pathlib.Path` for a plain path or ``file://`` URI, else a
-    :class:`StorePath` on the URI's filesystem (with the :func:`configure` options)."""
+    :class:`StorePath` on the URI's filesystem (with the :func:`configure` options).
+    ``cached=False`` bypasses the configured local cache folder: for a folder whose files
+    change (a run folder), which the cache would answer with the copy it read first."""
     if isinstance(value, (StorePath, Path)):
         return value
     text = os.fspath(value)
@@ -138,16 +140,16 @@ def as_path(value: str | os.PathLike[str] | StorePath) -> AnyPath:
         return Path(text)
     if m.group(2) == "://" and m.group(1).lower() in ("file", "local"):
         return Path(text[len(m.group(0)):] or "/")
-    return _store_path(text)
+    return _store_path(text, cached)
 
 
-def _store_path(uri: str) -> StorePath:
+def _store_path(uri: str, cached: bool = True) -> StorePath:
     fsspec = _import_fsspec(uri)
     prefix = uri[: uri.index("://") + 3]
     protocol = prefix[:-3].split("::")[-1].lower()
     try:
         fs, path = fsspec.core.url_to_fs(uri, **_options)
-        if _cache_dir is not None and "::" not in prefix:
+        if cached and _cache_dir is not None and "::" not in prefix:
             fs = fsspec.filesystem("filecache", fs=fs, cache_storage=_cache_dir)
     except ImportError as exc:
         extra = _EXTRAS.get(protocol)

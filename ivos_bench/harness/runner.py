@@ -104,7 +104,7 @@ def run_segmenter(index_path: str | AnyPath | Any, spec: str, protocol: str,
     sel = Selection.coerce(selection)
     planned = _plan(idx, index, protocol, sel, units)
     uids = unit_ids(planned)
-    run_dir = as_path(out_dir)
+    run_dir = as_path(out_dir, cached=False)  # its files change: never from a cache
     task_index = str(worker_index) if worker_index else str(index)
     if executor == "dask" or workers > 1:
         _check_shareable(task_index)

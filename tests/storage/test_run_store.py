@@ -86,3 +86,23 @@ def test_force_replaces_a_run_in_a_store_and_never_a_folder_that_is_not_one(
                            save_probabilities=True)
     assert result.ok and not stale.exists()
     assert run_digest(_download(uri, tmp_path / "got")) == run_digest(local_run)
+
+
+def test_a_run_dir_in_a_store_is_never_read_from_the_storage_cache(
+        tiny_world: tuple[Path, Path], tmp_path: Path) -> None:
+    """--storage-cache keeps the first copy of each file it reads, right for a dataset;
+    run.json changes, and a resume must read the one there now."""
+    from ivos_bench import storage
+
+    uri = _memory("cached")
+    storage.configure(cache_dir=tmp_path / "cache")
+    try:
+        run_segmenter(tiny_world[1], "all-foreground", "hri", uri, progress=False)
+        assert rf.read_run_json(uri)["segmenter"]["name"] == "all-foreground"  # now cached
+        # another client, with no cache, replaces the run
+        run_segmenter(tiny_world[1], SPEC, "hri", as_path(uri, cached=False),
+                      progress=False, force=True)
+        again = run_segmenter(tiny_world[1], SPEC, "hri", uri, progress=False, resume=True)
+    finally:
+        storage.configure(cache_dir="")
+    assert again.ok and again.run["segmenter"]["name"] == SPEC
