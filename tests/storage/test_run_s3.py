@@ -64,14 +64,16 @@ def test_run_reads_the_index_in_s3_and_writes_a_local_run_dir(
     assert run["dataset"]["index_path"] == index  # the URI as given, nothing more
 
 
-@pytest.mark.parametrize("workers", [1, 2])
 def test_run_dir_in_s3_has_the_bytes_of_a_local_run(
         s3: S3Server, s3_world: str, local_run: Path, tmp_path: Path,
-        capsys: pytest.CaptureFixture[str], workers: int) -> None:
-    out_uri = f"{s3_world}/runs/w{workers}"
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """In this process, credentials from the environment (worker processes: the
+    --storage-option test below, in a process of its own: a forkserver started here would
+    keep this test session's environment for the tests after it)."""
+    out_uri = f"{s3_world}/runs/inprocess"
     code, out, err = run_main(["run", f"{s3_world}/world.index", "--segmenter", SPEC,
-                               "--protocol", "hri", "--save-probabilities",
-                               "--workers", str(workers), "-o", out_uri], capsys)
+                               "--protocol", "hri", "--save-probabilities", "-o", out_uri],
+                              capsys)
     assert code == 0, err
     assert f"wrote {out_uri}" in out
     assert rf.read_run_json(out_uri)["status"] == "complete"
@@ -89,9 +91,10 @@ def test_a_missing_local_index_is_named(tmp_path: Path,
 
 def test_storage_options_reach_worker_processes_and_never_the_run_dir(
         s3: S3Server, s3_world: str, local_run: Path, tmp_path: Path) -> None:
-    """The endpoint and the credentials come only from --storage-option (the environment
-    points at a closed port and holds none), so the forkserver workers read the frames
-    with what the client sent them; the secret is in no byte of RUN_DIR nor the output."""
+    """--workers 2, RUN_DIR in the bucket. The endpoint and the credentials come only from
+    --storage-option (the environment points at a closed port and holds none), so the
+    forkserver workers read the frames with what the client sent them; the bytes are a
+    local run's, and the secret is in no byte of RUN_DIR nor of the output."""
     secret = "s3cr3t-Zq8-never-written"
     out_uri = f"{s3_world}/runs/secret"
     env = _env(AWS_ENDPOINT_URL="http://127.0.0.1:9", AWS_ACCESS_KEY_ID=None,
