@@ -399,25 +399,27 @@ class StorePath:
         return ls if ls is not None and ls.covers(self.path) else None
 
     @_guarded
+    def _kind(self) -> str | None:
+        """``file``, ``directory`` or None (nothing there). Not fsspec's exists/isdir/
+        isfile: they answer False for a store they cannot reach, which would read as "no
+        such file" where the truth is "no credentials" or "no connection"."""
+        ls = self._listed()
+        if ls is not None:
+            return ls.kind.get(self.path)
+        try:
+            info = self.fs.info(self.path)
+        except FileNotFoundError:
+            return None
+        return "directory" if info.get("type") == "directory" else "file"
+
     def exists(self) -> bool:
-        ls = self._listed()
-        if ls is not None:
-            return self.path in ls.kind
-        return bool(self.fs.exists(self.path))
+        return self._kind() is not None
 
-    @_guarded
     def is_dir(self) -> bool:
-        ls = self._listed()
-        if ls is not None:
-            return ls.kind.get(self.path) == "directory"
-        return bool(self.fs.isdir(self.path))
+        return self._kind() == "directory"
 
-    @_guarded
     def is_file(self) -> bool:
-        ls = self._listed()
-        if ls is not None:
-            return ls.kind.get(self.path) == "file"
-        return bool(self.fs.isfile(self.path))
+        return self._kind() == "file"
 
     def iterdir(self) -> Iterator[StorePath]:
         return iter([self._with_path(n) for n in self._child_names()])

@@ -49,18 +49,6 @@ def tiny_world(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     return base / "world", base / "world.index"
 
 
-@pytest.fixture
-def storage_settings() -> Iterator[None]:
-    """For a test that configures :mod:`ivos_bench.storage` (``--storage-option``): the
-    options as they were are put back afterwards."""
-    from ivos_bench import storage
-
-    saved = storage.settings()
-    yield
-    storage.configure(saved.options if saved is not None else {})
-
-
-
 @pytest.fixture(scope="session")
 def local_run(tiny_world: tuple[Path, Path], tmp_path_factory: pytest.TempPathFactory
               ) -> Path:

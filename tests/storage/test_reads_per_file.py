@@ -1,6 +1,7 @@
 """Reads from a store go per file, as needed: ``index`` reads each annotation, way-point
-and metadata file once (``dataset.json`` twice: layout detection, then the loader) and, of the frames, only the first bytes of the first and last frame
-of each sequence (their size); no folder is downloaded and no file read twice."""
+and metadata file once (``dataset.json`` twice: layout detection, then the loader) and,
+of the frames, only the first bytes of the first and last frame of each sequence (their
+size); no folder is downloaded and no file read twice."""
 
 from __future__ import annotations
 
