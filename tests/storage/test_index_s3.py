@@ -165,3 +165,16 @@ def test_storage_cache_keeps_each_file_read(s3: S3Server, s3_bucket: str, worlds
     assert (tmp_path / "idx/frames.parquet").read_bytes() == \
         (local_index / "frames.parquet").read_bytes()
     assert len([p for p in cache.rglob("*") if p.is_file()]) > 0
+
+
+def test_an_unreachable_store_is_not_a_missing_index(s3: S3Server, s3_bucket: str) -> None:
+    """fsspec answers "does it exist?" with False for a store it cannot reach; the user
+    must read that the store failed, not that the index is missing."""
+    env = _clean_env(s3) | {"AWS_ENDPOINT_URL": "http://127.0.0.1:9",
+                            "AWS_ACCESS_KEY_ID": "k", "AWS_SECRET_ACCESS_KEY": "s",
+                            "AWS_DEFAULT_REGION": "us-east-1", "AWS_MAX_ATTEMPTS": "1"}
+    done = subprocess.run([sys.executable, "-m", "ivos_bench", "info", f"{s3_bucket}/x.index"],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode != 0
+    assert "store request failed" in done.stderr and f"{s3_bucket}/x.index" in done.stderr
+    assert "no meta/info.json" not in done.stderr and "Traceback" not in done.stderr
