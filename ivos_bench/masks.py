@@ -7,6 +7,7 @@ array -> same bytes: the compact encoding of :mod:`ivos_bench.png`) and written 
 
 from __future__ import annotations
 
+import io
 import warnings
 from pathlib import Path
 from typing import Any
@@ -21,17 +22,19 @@ from ivos_bench.png import encode_grey_png, encode_label_png, fast_decode
 from ivos_bench.storage import AnyPath, as_path
 
 
-def read_label_png(path: str | Path) -> np.ndarray:
+def read_label_png(path: str | AnyPath) -> np.ndarray:
     """uint8 (H, W) from a PNG: palette ("P") PNGs give their indices, grayscale ("L",
     e.g. 0/255 masks) their values, 1-bit PNGs 0/255. RGB(A) or 16-bit images raise
     IvosError: colours are not labels. Unreadable files raise InputUnreadable. 8-bit PNGs
-    are decoded by :func:`ivos_bench.png.fast_decode` (the same values as Pillow's)."""
-    path = Path(path)
+    are decoded by :func:`ivos_bench.png.fast_decode` (the same values as Pillow's).
+    ``path``: a local path or a file in a store (a URI or StorePath: one read)."""
+    path = as_path(path)
     try:
-        fast = fast_decode(path.read_bytes())  # 8-bit grey/palette: no Pillow
+        data = path.read_bytes()
+        fast = fast_decode(data)  # 8-bit grey/palette: no Pillow
         if fast is not None:
             return fast
-        with Image.open(path) as im:
+        with Image.open(path if isinstance(path, Path) else io.BytesIO(data)) as im:
             im.load()
             mode = im.mode
             if mode in ("P", "L"):

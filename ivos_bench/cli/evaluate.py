@@ -9,24 +9,29 @@ from typing import Any
 
 import click
 
-from ivos_bench.cli.options import selection_from_kwargs, selection_options
+from ivos_bench.cli.options import (
+    PathOrURI,
+    selection_from_kwargs,
+    selection_options,
+    storage_options,
+)
 from ivos_bench.vocab import PROTOCOLS, RESULT_NAMES
 
 
 @click.command("evaluate")
-@click.argument("index", type=click.Path(exists=True, file_okay=False, path_type=Path))
-@click.option("--results", "results", type=click.Path(file_okay=False, path_type=Path),
+@click.argument("index", type=PathOrURI(exists=True, file_okay=False))
+@click.option("--results", "results", type=PathOrURI(file_okay=False),
               default=None, help="Results folder: <sequence_id>/<name>.png label maps, or "
                                  "flat DAVIS names (<seq>__<...>/<name>.png).")
 @click.option("--names", type=click.Choice(RESULT_NAMES), default="auto", show_default=True,
               help="How --results names sequence folders: detected (a sequences.json there, "
                    "else nested ids or flat DAVIS names), nested ids, or flat DAVIS names.")
-@click.option("--submission", "submission", type=click.Path(dir_okay=False, path_type=Path),
+@click.option("--submission", "submission", type=PathOrURI(dir_okay=False),
               default=None, help="A submission zip to extract safely and score instead.")
 @click.option("--protocol", type=click.Choice(PROTOCOLS), required=True,
               help="Which frames and objects are scored (docs/metrics.md).")
 @selection_options
-@click.option("-o", "--output", "output", type=click.Path(file_okay=False, path_type=Path),
+@click.option("-o", "--output", "output", type=PathOrURI(file_okay=False),
               default=None, help="Write global/per-sequence CSVs, scores.parquet and "
                                  "evaluation.json into this new folder.")
 @click.option("--set", "davis_set", default="val", show_default=True, metavar="NAME",
@@ -41,14 +46,19 @@ from ivos_bench.vocab import PROTOCOLS, RESULT_NAMES
 @click.option("--matching/--no-matching", "matching", default=None,
               help="Match predicted ids to ground-truth objects per sequence, as DAVIS "
                    "unsupervised (default: on under unsupervised; off: ids must be equal).")
-def evaluate(index: Path, results: Path | None, submission: Path | None, protocol: str,
-             output: Path | None, force: bool, as_json: bool, workers: int,
+@storage_options
+def evaluate(index: Path | str, results: Path | str | None, submission: Path | str | None,
+             protocol: str, output: Path | str | None, force: bool, as_json: bool, workers: int,
              allow_missing: bool, names: str, davis_set: str, matching: bool | None,
              **kwargs: Any) -> None:
     """Score predicted masks against INDEX with DAVIS J/F, the IVOS mIoU and FBMS P/R/F.
 
     Prints the rule that chose the scored frames and a table (row `all`, then one row per
     split); -o writes the tables and the per-frame scores.
+
+    INDEX, --results, --submission and -o may be URIs (s3://bucket/run/predictions,
+    gs://..., az://...; docs/distributed.md): predictions are read one file at a time,
+    each output file is one object.
     """
     selection = selection_from_kwargs(kwargs)
     if (results is None) == (submission is None):
@@ -64,7 +74,7 @@ def evaluate(index: Path, results: Path | None, submission: Path | None, protoco
             from ivos_bench.submission import extract_submission
 
             tmp = Path(tempfile.mkdtemp(prefix="ivos-submission-"))
-            results = extract_submission(submission, tmp / "extracted")
+            results = extract_submission(_local_zip(submission, tmp), tmp / "extracted")
         assert results is not None
         res = evaluate_results(index, results, protocol, selection, workers=workers,
                                allow_missing=allow_missing, names=names,
@@ -90,3 +100,23 @@ def evaluate(index: Path, results: Path | None, submission: Path | None, protoco
         click.echo(res.format_table())
     if output is not None:
         click.echo(f"wrote {output}", err=True)
+
+
+def _local_zip(submission: Path | str, tmp: Path) -> Path:
+    """The submission zip as a local file: a zip in a store is downloaded into ``tmp``
+    (one read of one object)."""
+    from ivos_bench.errors import InputUnreadable
+    from ivos_bench.storage import as_path
+
+    src = as_path(submission)
+    if isinstance(src, Path):
+        return src
+    try:
+        data = src.read_bytes()
+    except FileNotFoundError:
+        raise InputUnreadable("no such file", file=src) from None
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read the submission: {exc}", file=src) from exc
+    local = tmp / src.name
+    local.write_bytes(data)
+    return local

@@ -16,6 +16,7 @@ AND across keys.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import click
@@ -94,3 +95,28 @@ def selection_from_kwargs(kwargs: dict[str, Any]) -> Selection:
         values[key] = tuple(dict.fromkeys(items))
     files = tuple(str(p) for p in (kwargs.pop("splits_files", ()) or ()))
     return Selection(**values, splits_files=files)
+
+
+class PathOrURI(click.ParamType):
+    """A local path, checked like ``click.Path`` (``exists``, ``file_okay``, ``dir_okay``:
+    a missing local path is click's clear usage error), or a URI (``s3://``, ``gs://``,
+    ``memory://`` ...), passed on as the string: the store is opened and checked by the
+    command, after ``--storage-option`` has configured it. ``file://`` URIs are local
+    paths. Local values convert to :class:`pathlib.Path` (URIs stay ``str``)."""
+
+    name = "path"
+
+    def __init__(self, *, exists: bool = False, file_okay: bool = True,
+                 dir_okay: bool = True) -> None:
+        self._local = click.Path(exists=exists, file_okay=file_okay, dir_okay=dir_okay,
+                                 path_type=Path)
+
+    def convert(self, value: Any, param: click.Parameter | None,
+                ctx: click.Context | None) -> Any:
+        from ivos_bench.storage import as_path, is_uri
+
+        if isinstance(value, str) and is_uri(value):
+            if value.lower().startswith(("file://", "local://")):
+                return self._local.convert(str(as_path(value)), param, ctx)
+            return value
+        return self._local.convert(value, param, ctx)

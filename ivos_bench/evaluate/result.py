@@ -11,7 +11,6 @@ from typing import Any
 
 import pandas as pd
 
-from ivos_bench.atomic import atomic_dir
 from ivos_bench.evaluate.aggregate import (
     DAVIS_COLUMNS,
     SUMMARY_COLUMNS,
@@ -23,6 +22,7 @@ from ivos_bench.evaluate.aggregate import (
 from ivos_bench.evaluate.davis_csv import DEFAULT_SET, official_csvs
 from ivos_bench.evaluate.matching import SequenceMatch, matching_summary
 from ivos_bench.evaluate.scoring import sort_scores
+from ivos_bench.storage import AnyPath, as_path, output_dir, write_bytes
 
 GLOBAL_CSV = "global_results.csv"
 PER_SEQUENCE_CSV = "per-sequence_results.csv"
@@ -130,8 +130,19 @@ class EvaluationResult:
         return table[SUMMARY_COLUMNS].to_string(index=False, float_format=lambda v: f"{v:.3f}",
                                      na_rep="-")
 
-    def write(self, out: str | Path, *, force: bool = False,
-              davis_set: str = DEFAULT_SET) -> Path:
+    def output_files(self, davis_set: str = DEFAULT_SET) -> dict[str, bytes]:
+        """File name -> bytes of what :meth:`write` writes (the same bytes wherever)."""
+        files = {GLOBAL_CSV: _csv_bytes(self.global_table()),
+                 PER_SEQUENCE_CSV: _csv_bytes(self.per_sequence())}
+        buf = io.BytesIO()
+        self.scores.to_parquet(buf, index=False)
+        files[SCORES_PARQUET] = buf.getvalue()
+        files[SUMMARY_JSON] = self.to_json().encode("utf-8")
+        files.update(official_csvs(self.scores, davis_set))
+        return files
+
+    def write(self, out: str | AnyPath, *, force: bool = False,
+              davis_set: str = DEFAULT_SET) -> AnyPath:
         """Write the CSVs, the scores Parquet and the JSON summary into a fresh folder ``out``.
 
         Besides ``global_results.csv`` and ``per-sequence_results.csv`` (every column, one
@@ -139,18 +150,22 @@ class EvaluationResult:
         ``global_results-<davis_set>.csv`` and ``per-sequence_results-<davis_set>.csv``
         (``ivos_bench.evaluate.davis_csv``).
 
-        The folder is built beside ``out`` and moved into place when complete; an existing
-        non-empty ``out`` is refused unless ``force`` (then replaced as a whole).
+        On a local disk the folder is built beside ``out`` and moved into place when
+        complete; ``out`` may be a URI (``s3://...``), where each file is one object and
+        a failed write removes what it wrote (``ivos_bench.storage.output_dir``). An
+        existing non-empty ``out`` is refused unless ``force`` (then replaced as a whole).
         """
-        out = Path(out)
-        official = official_csvs(self.scores, davis_set)
-        with atomic_dir(out, force=force) as tmp:
-            self.global_table().to_csv(tmp / GLOBAL_CSV, index=False, lineterminator="\n")
-            self.per_sequence().to_csv(tmp / PER_SEQUENCE_CSV, index=False, lineterminator="\n")
-            buf = io.BytesIO()
-            self.scores.to_parquet(buf, index=False)
-            (tmp / SCORES_PARQUET).write_bytes(buf.getvalue())
-            (tmp / SUMMARY_JSON).write_text(self.to_json(), encoding="utf-8")
-            for name, data in official.items():
-                (tmp / name).write_bytes(data)
-        return out
+        files = self.output_files(davis_set)
+        with output_dir(out, force=force) as dest:
+            for name, data in files.items():
+                if isinstance(dest, Path):
+                    (dest / name).write_bytes(data)  # inside atomic_dir's staging folder
+                else:
+                    write_bytes(dest / name, data)
+        return as_path(out)
+
+
+def _csv_bytes(table: pd.DataFrame) -> bytes:
+    buf = io.StringIO()
+    table.to_csv(buf, index=False, lineterminator="\n")
+    return buf.getvalue().encode("utf-8")

@@ -6,6 +6,9 @@ The one place that knows how a results folder names its sequence folders
 ``__``, or what a ``sequences.json`` mapping file in the folder says). ``auto`` uses the
 mapping file when the folder has one, else whichever naming finds more of the scored
 sequences' folders.
+
+A results folder is a local folder or a folder in a store (``ivos_bench.storage``: a
+URI or StorePath); a store's folder is listed once and each PNG read on its own.
 """
 
 from __future__ import annotations
@@ -19,10 +22,11 @@ from numpy.typing import NDArray
 
 from ivos_bench.errors import IvosError
 from ivos_bench.index.davis_export import SEQUENCES_JSON, davis_name
+from ivos_bench.storage import AnyPath, StorePath, as_path
 from ivos_bench.vocab import RESULT_NAMES
 
 
-def prediction_path(results_dir: Path, sequence_id: str, name: str) -> Path:
+def prediction_path(results_dir: AnyPath, sequence_id: str, name: str) -> AnyPath:
     """Where the prediction of frame ``name`` of ``sequence_id`` lies in a nested results
     folder (``<sequence_id>/<name>.png``)."""
     return results_dir.joinpath(*sequence_id.split("/"), f"{name}.png")
@@ -34,11 +38,11 @@ class ResultsLayout:
     ``names``: ``nested`` or ``davis``; ``folders``: sequence id -> folder name, for
     ``davis`` (ids missing there use :func:`davis_name`)."""
 
-    root: Path
+    root: AnyPath
     names: str = "nested"
     folders: dict[str, str] = field(default_factory=dict)
 
-    def path(self, sequence_id: str, name: str) -> Path:
+    def path(self, sequence_id: str, name: str) -> AnyPath:
         """The prediction file of frame ``name`` of ``sequence_id``."""
         if self.names == "nested":
             return prediction_path(self.root, sequence_id, name)
@@ -46,7 +50,7 @@ class ResultsLayout:
         return self.root / folder / f"{name}.png"
 
 
-def _read_mapping(path: Path) -> dict[str, str]:
+def _read_mapping(path: AnyPath) -> dict[str, str]:
     from ivos_bench.jsonfile import read_json_object
 
     data = read_json_object(path)
@@ -56,15 +60,16 @@ def _read_mapping(path: Path) -> dict[str, str]:
     return {str(v): k for k, v in data.items()}
 
 
-def results_layout(results_dir: str | Path, sequence_ids: Iterable[str], names: str = "auto",
-                   *, strict: bool = True) -> ResultsLayout:
+def results_layout(results_dir: str | AnyPath, sequence_ids: Iterable[str],
+                   names: str = "auto", *, strict: bool = True) -> ResultsLayout:
     """How ``results_dir`` names the folders of ``sequence_ids`` (module docstring).
 
     ``names``: one of :data:`ivos_bench.vocab.RESULT_NAMES`. With ``auto`` and ``strict``,
     a folder holding none of the sequences' folders under either naming raises IvosError
-    naming it and both forms.
+    naming it and both forms. ``results_dir`` may be a folder in a store: give it
+    listed (``StorePath.listed``) so that the checks here take no request each.
     """
-    root = Path(results_dir)
+    root = results_dir if isinstance(results_dir, (Path, StorePath)) else as_path(results_dir)
     if names not in RESULT_NAMES:
         raise IvosError(f"unknown results naming {names!r}; choose one of "
                         f"{', '.join(RESULT_NAMES)}")
@@ -85,7 +90,7 @@ def results_layout(results_dir: str | Path, sequence_ids: Iterable[str], names: 
     return ResultsLayout(root, "nested")
 
 
-def read_prediction(path: Path) -> NDArray[np.generic]:
+def read_prediction(path: AnyPath) -> NDArray[np.generic]:
     """A predicted label map, uint8 (H, W): palette indices of an indexed PNG or the grey
     values (``ivos_bench.masks.read_label_png``); colour PNGs raise IvosError."""
     from ivos_bench.masks import read_label_png

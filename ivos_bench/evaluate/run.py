@@ -1,4 +1,11 @@
-"""``evaluate_results``: score a results folder against an index under a protocol."""
+"""``evaluate_results``: score a results folder against an index under a protocol.
+
+The index and the results folder may be in a store (``ivos_bench.storage``): the results
+folder is listed once and each prediction PNG read on its own; worker processes get the
+index and the folder pickled with their filesystems (fsspec's are not fork-safe, so they
+start by forkserver or spawn), and a process-local store (``memory://``) is scored in
+this process.
+"""
 
 from __future__ import annotations
 
@@ -27,6 +34,7 @@ from ivos_bench.evaluate.scoring import (
 from ivos_bench.index.protocols import FRAME_RULES, Evaluation
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import AnyPath, StorePath, as_path, relative
 from ivos_bench.vocab import PROTOCOLS
 
 #: Frames per unit of parallel work (a sequence is split into chunks of this many frames).
@@ -44,13 +52,13 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(idx: Any, layout: ResultsLayout, allow_missing: bool, bound_th: float,
-                 matching: bool) -> None:
+                 matching: bool, missing: frozenset[str] = frozenset()) -> None:
     if isinstance(idx, str):  # spawned worker: reopen the index by its path
         from ivos_bench import open_index
 
         idx = open_index(idx)
     _worker.update(idx=idx, layout=layout, allow_missing=allow_missing,
-                   bound_th=bound_th, matching=matching)
+                   bound_th=bound_th, matching=matching, missing=missing)
 
 
 def _run_job(job: _Job) -> dict[str, list[Any]]:
@@ -60,10 +68,14 @@ def _run_job(job: _Job) -> dict[str, list[Any]]:
     layout: ResultsLayout = w["layout"]
     preds: dict[int, NDArray[np.generic] | None] = {}
     sources: dict[int, str] = {}
+    missing: frozenset[str] = w["missing"]
     for fi, name in job.names:
         path = layout.path(job.sequence_id, name)
         sources[fi] = str(path)
-        preds[fi] = read_prediction(path) if path.is_file() else None
+        if isinstance(path, StorePath):  # presence known from the caller's one listing
+            preds[fi] = None if str(path) in missing else read_prediction(path)
+        else:
+            preds[fi] = read_prediction(path) if path.is_file() else None
     rows: dict[str, list[Any]] = {c: [] for c in (PAIR_COLUMNS if w["matching"]
                                                   else SCORE_COLUMNS)}
     for ev in job.evaluations:
@@ -103,18 +115,22 @@ def _jobs(idx: Any, evaluations: Iterable[Any]) -> list[_Job]:
     return jobs
 
 
-def _missing(layout: ResultsLayout, jobs: Sequence[_Job]) -> list[str]:
-    return [str(layout.path(j.sequence_id, name).relative_to(layout.root))
-            for j in jobs for _, name in j.names
-            if not layout.path(j.sequence_id, name).is_file()]
+def _missing_paths(layout: ResultsLayout, jobs: Sequence[_Job]) -> list[AnyPath]:
+    return [p for j in jobs for _, name in j.names
+            if not (p := layout.path(j.sequence_id, name)).is_file()]
 
 
-def _pool_context() -> Any:
-    # fork shares the opened index with the workers; elsewhere they reopen it by path
-    return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+def _pool_context(store: bool = False) -> Any:
+    # fork shares the opened index with the workers; elsewhere they reopen it by path.
+    # A store's filesystem is not fork-safe: its workers start fresh and get it pickled.
+    methods = mp.get_all_start_methods()
+    if store:
+        return mp.get_context("forkserver" if "forkserver" in methods else "spawn")
+    return mp.get_context("fork" if "fork" in methods else "spawn")
 
 
-def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection: Any = None,
+def evaluate_results(idx: Any, results_dir: str | AnyPath, protocol: str,
+                     selection: Any = None,
                      workers: int = 1, allow_missing: bool = False, *, bound_th: float = 0.008,
                      progress: bool | None = None, names: str = "auto",
                      matching: bool | None = None) -> EvaluationResult:
@@ -130,7 +146,8 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
     ids or the flat names of a DAVIS export). ``matching``: assign predicted ids to
     ground-truth objects per sequence (docs/metrics.md, "Id matching"; the assignments in
     ``result.matching``); None: the protocol's default (on in ``unsupervised``); False:
-    predicted ids must be the ground truth's.
+    predicted ids must be the ground truth's. ``idx`` and ``results_dir`` may be URIs
+    (``s3://...``; module docstring); the numbers are those of the same files on disk.
     """
     from ivos_bench.index.protocols import matches_ids, plan
 
@@ -138,13 +155,19 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
         raise IvosError(f"unknown protocol {protocol!r}; choose one of {', '.join(PROTOCOLS)}")
     if workers < 1:
         raise IvosError(f"workers must be at least 1, got {workers}")
-    if isinstance(idx, (str, Path)):
+    if isinstance(idx, (str, Path, StorePath)):
         from ivos_bench import open_index
 
         idx = open_index(idx)
-    results = Path(results_dir)
-    if not results.is_dir():
+    results = as_path(results_dir)
+    try:
+        found = results.is_dir()
+    except OSError as exc:
+        raise InputUnreadable(f"cannot read the results folder: {exc}", file=results) from exc
+    if not found:
         raise InputUnreadable("results folder not found", file=results)
+    if isinstance(results, StorePath):
+        results = results.listed()  # one listing answers every check below
     sel = Selection.coerce(selection)
     units = plan(idx, protocol, sel)
     jobs = _jobs(idx, (ev for unit in units for ev in unit.evaluations))
@@ -153,14 +176,21 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                         f"({sel.describe()})")
     layout = results_layout(results, (j.sequence_id for j in jobs), names,
                             strict=not allow_missing)
-    missing = _missing(layout, jobs)
+    absent = _missing_paths(layout, jobs)
+    missing = [relative(p, layout.root) for p in absent]
     if missing and not allow_missing:
         shown = ", ".join(missing[:10])
         more = f" and {len(missing) - 10} more" if len(missing) > 10 else ""
         raise IvosError(f"{len(missing)} prediction(s) missing: {shown}{more} (use "
                         "--allow-missing to score them as empty)", file=results)
     match = matches_ids(protocol) if matching is None else bool(matching)
-    init = (idx, layout, allow_missing, bound_th, match)
+    store = any(isinstance(p, StorePath) for p in (getattr(idx, "path", None),
+                                                   getattr(idx, "root", None), results))
+    if any(isinstance(p, StorePath) and p.process_local
+           for p in (getattr(idx, "path", None), getattr(idx, "root", None), results)):
+        workers = 1  # memory://: other processes cannot open these files
+    init: tuple[Any, ...] = (idx, layout, allow_missing, bound_th, match,
+                             frozenset(str(p) for p in absent if isinstance(p, StorePath)))
     parts: list[dict[str, list[Any]]] = []
     with progress_bar(total=len(jobs), desc="evaluate", unit="chunk", show=progress) as bar:
         if workers == 1 or len(jobs) == 1:
@@ -169,10 +199,10 @@ def evaluate_results(idx: Any, results_dir: str | Path, protocol: str, selection
                 parts.append(_run_job(job))
                 bar.update(1)
         else:
-            ctx = _pool_context()
+            ctx = _pool_context(store)
             import ivos_bench.masks  # noqa: F401  (imported once here, shared by forked workers)
 
-            if ctx.get_start_method() != "fork":
+            if ctx.get_start_method() != "fork" and not store:
                 init = (str(idx.path), *init[1:])
             with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=ctx,
                                      initializer=_init_worker, initargs=init) as pool:
