@@ -446,7 +446,7 @@ def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str
             raise IvosError(f"prediction is {arr.shape[1]}x{arr.shape[0]}, the frame is "
                             f"{width}x{height}", file=path, frame=f)
         prediction_labels(arr, sorted(scored[(seq, f)]), allowed_ids=allowed[seq],
-                          source=path, frame=f)
+                          source=str(path), frame=f)
     return _index_files(results_dir, idx)
 
 
