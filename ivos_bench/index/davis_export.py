@@ -1,6 +1,7 @@
 """``export --to davis``: an index (or a selection) as a DAVIS folder the official tools read.
 
-Written atomically (docs/interop.md gives the layout field by field):
+Written atomically to a local folder, or to a URI (``s3://...``: one object per file,
+``sequences.json`` last) (docs/interop.md gives the layout field by field):
 
 - ``JPEGImages/480p/<seq>/<name>.jpg``: the annotated frames (JPEG copied or symlinked; other
   formats re-encoded as JPEG); with ``frames="all"`` every frame, which the official
@@ -28,11 +29,11 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
-from ivos_bench.index.export_files import place_frame
+from ivos_bench.index.export_files import place_frame, put_file
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import AnyPath, output_dir
 from ivos_bench.vocab import DAVIS_FRAMES
 
 if TYPE_CHECKING:
@@ -87,13 +88,11 @@ def _check_order(sequence_id: str, names: list[str]) -> None:
                         "file name and would read them out of order")
 
 
-def _lines(tmp: Path, rel: str, lines: Iterable[str]) -> None:
-    p = tmp / rel
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text("".join(f"{line}\n" for line in lines), encoding="utf-8")
+def _lines(tmp: AnyPath, rel: str, lines: Iterable[str]) -> None:
+    put_file(tmp / rel, "".join(f"{line}\n" for line in lines).encode("utf-8"))
 
 
-def export_davis(idx: Index, out: str | Path, selection: Selection | None = None, *,
+def export_davis(idx: Index, out: str | AnyPath, selection: Selection | None = None, *,
                  symlink: bool = False, force: bool = False, train: Sequence[str] | None = None,
                  val: Sequence[str] | None = None, frames: str = "annotated") -> int:
     """Write the selected sequences as a DAVIS folder; returns the number of sequences.
@@ -121,7 +120,7 @@ def export_davis(idx: Index, out: str | Path, selection: Selection | None = None
     by_set: dict[str, list[str]] = {s: [] for s in DAVIS_SETS}
     pairs: dict[str, list[str]] = {s: [] for s in DAVIS_SETS}
     names: dict[str, str] = {}
-    with atomic_dir(out, force=force) as tmp:
+    with output_dir(out, force=force, commit=SEQUENCES_JSON) as tmp:
         for sid, split in progress_bar(list(zip(seqs["sequence_id"], splits, strict=True)),
                                        desc="export", unit="seq"):
             sid = str(sid)
@@ -140,17 +139,21 @@ def export_davis(idx: Index, out: str | Path, selection: Selection | None = None
                 jpg = f"JPEGImages/{RESOLUTION}/{name}/{fname}.jpg"
                 if src.suffix.lower() in (".jpg", ".jpeg"):
                     place_frame(src, tmp / jpg, symlink)
-                else:
+                elif isinstance(tmp, Path):
                     (tmp / jpg).parent.mkdir(parents=True, exist_ok=True)
                     cv2.imwrite(str(tmp / jpg), cv2.cvtColor(idx.image(sid, int(fi)),
                                                              cv2.COLOR_RGB2BGR))
+                else:  # the bytes cv2.imwrite writes, as one object
+                    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(idx.image(sid, int(fi)),
+                                                                cv2.COLOR_RGB2BGR))
+                    if not ok:
+                        raise IvosError("cannot encode the frame as JPEG", file=src)
+                    put_file(tmp / jpg, bytes(buf.tobytes()))
                 if not ann:
                     continue
                 data = encode_palette_png(idx.mask(sid, int(fi)))
                 for folder in ("Annotations", "Annotations_unsupervised"):
-                    png = tmp / folder / RESOLUTION / name / f"{fname}.png"
-                    png.parent.mkdir(parents=True, exist_ok=True)
-                    png.write_bytes(data)
+                    put_file(tmp / folder / RESOLUTION / name / f"{fname}.png", data)
                 if single and dset is not None:
                     pairs[dset].append(f"/{jpg} /Annotations/{RESOLUTION}/{name}/{fname}.png")
         for split, items in by_split.items():
@@ -161,6 +164,6 @@ def export_davis(idx: Index, out: str | Path, selection: Selection | None = None
             _lines(tmp, f"ImageSets/2016/{dset}.txt",
                    sorted(n for n in by_set[dset] if n in single_names))
             _lines(tmp, f"ImageSets/{RESOLUTION}/{dset}.txt", sorted(pairs[dset]))
-        (tmp / SEQUENCES_JSON).write_text(json.dumps(names, indent=1, sort_keys=True) + "\n",
-                                          encoding="utf-8")
+        put_file(tmp / SEQUENCES_JSON,
+                 (json.dumps(names, indent=1, sort_keys=True) + "\n").encode("utf-8"))
     return len(seqs)

@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from ivos_bench.errors import IvosError
@@ -17,6 +16,7 @@ from ivos_bench.index.davis_export import davis_name as davis_name  # re-exporte
 from ivos_bench.index.davis_export import export_davis
 from ivos_bench.index.export_coco import export_coco, export_youtube_vis
 from ivos_bench.index.selection import Selection
+from ivos_bench.storage import AnyPath
 from ivos_bench.vocab import EXPORT_FORMATS
 
 if TYPE_CHECKING:
@@ -38,11 +38,13 @@ EXPORTERS: dict[str, Exporter] = {
 }
 
 
-def export(idx: Index, to: str, out: str | Path, selection: Selection | None = None, *,
+def export(idx: Index, to: str, out: str | AnyPath, selection: Selection | None = None, *,
            symlink: bool = False, force: bool = False, davis_train: Sequence[str] | None = None,
            davis_val: Sequence[str] | None = None, davis_frames: str = "annotated") -> int:
     """The exporter of ``to`` (:data:`EXPORTERS`) on ``idx``; returns what it counts.
-    ``davis_*``: ``export_davis``'s ``train``, ``val`` and ``frames`` (davis only)."""
+    ``davis_*``: ``export_davis``'s ``train``, ``val`` and ``frames`` (davis only).
+    ``idx``'s dataset may be in a store (frames are downloaded one by one); ``out`` is a
+    local folder or a URI (one object per file)."""
     if to not in EXPORTERS:
         raise IvosError(f"unknown export format {to!r}; known: {', '.join(EXPORT_FORMATS)}")
     if to == "davis":

@@ -1,4 +1,5 @@
-"""An index (or a selection) as COCO instances or YouTube-VIS video instances; atomic.
+"""An index (or a selection) as COCO instances or YouTube-VIS video instances; written
+atomically (or to a URI: one object per file, ``annotations.json`` last).
 
 Both take their categories, RLEs, areas and boxes from
 :mod:`ivos_bench.annotations.coco_format` (the one table of docs/interop.md) and the masks
@@ -15,7 +16,6 @@ from ``Index.mask`` (void pixels belong to no object). Only annotated frames are
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,11 +29,11 @@ from ivos_bench.annotations.coco_format import (
     mask_annotation,
     track_fields,
 )
-from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
-from ivos_bench.index.export_files import place_frame
+from ivos_bench.index.export_files import place_frame, put_file
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import AnyPath, output_dir
 
 if TYPE_CHECKING:
     from ivos_bench.index.api import Index
@@ -76,7 +76,7 @@ def _info(idx: Index) -> dict[str, Any]:
             "fingerprint": idx.info.fingerprint}
 
 
-def export_coco(idx: Index, out: str | Path, selection: Selection | None = None, *,
+def export_coco(idx: Index, out: str | AnyPath, selection: Selection | None = None, *,
                 symlink: bool = False, force: bool = False) -> int:
     """Write the annotated frames of the selection as COCO instances under ``out``
     (``annotations.json`` + ``images/``); returns the number of annotations. IvosError
@@ -84,7 +84,7 @@ def export_coco(idx: Index, out: str | Path, selection: Selection | None = None,
     sel = _Selected(idx, selection)
     images: list[dict[str, Any]] = []
     anns: list[dict[str, Any]] = []
-    with atomic_dir(out, force=force) as tmp:
+    with output_dir(out, force=force, commit="annotations.json") as tmp:
         for row in progress_bar(sel.frames.to_dict("records"), desc="export", unit="frame"):
             sid, fi = str(row["sequence_id"]), int(row["frame_index"])
             src = idx.root / str(row["file"])
@@ -99,11 +99,11 @@ def export_coco(idx: Index, out: str | Path, selection: Selection | None = None,
                              **sel.extras(obj)})
         doc = {"info": _info(idx), "images": images, "annotations": anns,
                "categories": categories_json(sel.category_id)}
-        (tmp / "annotations.json").write_text(coco_text(doc), encoding="utf-8")
+        put_file(tmp / "annotations.json", coco_text(doc).encode("utf-8"))
     return len(anns)
 
 
-def export_youtube_vis(idx: Index, out: str | Path, selection: Selection | None = None, *,
+def export_youtube_vis(idx: Index, out: str | AnyPath, selection: Selection | None = None, *,
                        symlink: bool = False, force: bool = False) -> int:
     """Write the selection as YouTube-VIS video instances under ``out``
     (``annotations.json`` + ``JPEGImages/<video>/<frame file>``); returns the number of
@@ -115,7 +115,7 @@ def export_youtube_vis(idx: Index, out: str | Path, selection: Selection | None 
     sel = _Selected(idx, selection)
     videos: list[dict[str, Any]] = []
     anns: list[dict[str, Any]] = []
-    with atomic_dir(out, force=force) as tmp:
+    with output_dir(out, force=force, commit="annotations.json") as tmp:
         groups = list(sel.frames.groupby("sequence_id", sort=True))
         for sid, part in progress_bar(groups, desc="export", unit="seq"):
             sid = str(sid)
@@ -142,5 +142,5 @@ def export_youtube_vis(idx: Index, out: str | Path, selection: Selection | None 
                              "width": width, "height": height, **sel.extras(obj)})
         doc = {"info": _info(idx), "videos": videos, "annotations": anns,
                "categories": categories_json(sel.category_id)}
-        (tmp / "annotations.json").write_text(coco_text(doc), encoding="utf-8")
+        put_file(tmp / "annotations.json", coco_text(doc).encode("utf-8"))
     return len(videos)
