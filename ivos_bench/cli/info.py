@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from ivos_bench.cli.options import selection_from_kwargs, selection_options
+from ivos_bench.cli.options import selection_from_kwargs, selection_options, storage_options
 
 
 def _paths() -> dict[str, dict[str, Any]]:
@@ -51,11 +51,12 @@ def _paths() -> dict[str, dict[str, Any]]:
               help="Instead of an index: show where ivos-bench reads each thing from (version, "
                    "git commit, package, shipped splits and leaderboard, your leaderboard "
                    "folder, demo folder, cache).")
+@storage_options
 def info(index_path: str | None, as_json: bool, paths: bool, **kwargs: Any) -> None:
     """Counts of sequences, frames and annotated frames of INDEX (or of a selection), per
     setting / split / transformation / illumination / category / task / actor, objects per
-    role, and robot trajectories. With --paths (no INDEX): where this ivos-bench reads its
-    shipped data and keeps yours."""
+    role, and robot trajectories; INDEX may be a URI (s3://..., gs://...). With --paths
+    (no INDEX): where this ivos-bench reads its shipped data and keeps yours."""
     if paths:
         if index_path is not None:
             raise click.UsageError("give INDEX or --paths, not both")

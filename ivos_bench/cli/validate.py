@@ -8,6 +8,8 @@ from collections import Counter
 
 import click
 
+from ivos_bench.cli.options import storage_options
+
 
 @click.command("validate")
 @click.argument("path", type=click.Path())
@@ -25,10 +27,12 @@ import click
               "attribute_map field by field).")
 @click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
               help="Processes checking a dataset's sessions (same problems, same order).")
+@storage_options
 def validate(path: str, as_json: bool, strict: bool, max_lines: int, schema: str,
              attribute_map: str | None, workers: int) -> None:
     """Check a VIA file, a frames folder with its VIA file, an IVOS raw dataset root, or
-    FBMS ground truth (a dataset root, a sequence folder or its Def.dat).
+    FBMS ground truth (a dataset root, a sequence folder or its Def.dat). PATH may be a
+    URI (s3://bucket/dataset, gs://...): files are read one by one.
 
     Reports JSON/CSV syntax errors (line and column), malformed fields, degenerate or
     self-intersecting polygons, vertices outside the image, non-finite numbers, duplicate

@@ -8,16 +8,21 @@ from typing import Any
 
 import click
 
-from ivos_bench.cli.options import selection_from_kwargs, selection_options
+from ivos_bench.cli.options import (
+    PathOrURI,
+    selection_from_kwargs,
+    selection_options,
+    storage_options,
+)
 
 
 @click.command("view")
-@click.argument("index", type=click.Path(exists=True, file_okay=False, path_type=Path))
+@click.argument("index", type=PathOrURI(exists=True, file_okay=False))
 @selection_options
 @click.option("--run", "runs", multiple=True,
-              type=click.Path(exists=True, file_okay=False, path_type=Path),
-              help="A RUN_DIR whose predictions, probabilities, pseudo-labels and scores to "
-                   "show (repeatable).")
+              type=PathOrURI(exists=True, file_okay=False),
+              help="A RUN_DIR (a folder or a URI) whose predictions, probabilities, "
+                   "pseudo-labels and scores to show (repeatable).")
 @click.option("--save", "save", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Write an .rrd file (default when no viewer can be spawned: "
                    "ivos-view-<selection>.rrd).")
@@ -29,13 +34,17 @@ from ivos_bench.cli.options import selection_from_kwargs, selection_options
                    "predicted), e.g. a taught instance's teaching, scale, rotation and task "
                    "videos.")
 @click.option("--no-polygons", is_flag=True, help="Leave out the VIA polygon outlines.")
-def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, serve: bool,
-         run_sequences: bool, no_polygons: bool, **kwargs: Any) -> None:
+@storage_options
+def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spawn: bool,
+         serve: bool, run_sequences: bool, no_polygons: bool, **kwargs: Any) -> None:
     """Show INDEX's selected sequences (and --run results) in the rerun viewer.
 
     Per sequence: frames, ground truth and VIA polygons, each run's predictions,
     probabilities, pseudo-labels and per-frame J/F/IoU, and robot joint trajectories,
     on a `frame` and a `time` timeline, laid out ready to read. See docs/viewer.md.
+
+    INDEX (and its dataset) and --run may be URIs (s3://..., gs://...): files are read
+    one by one as they are logged.
     """
     selection = selection_from_kwargs(kwargs)
     if sum((save is not None, spawn, serve)) > 1:
@@ -55,7 +64,9 @@ def view(index: Path, runs: tuple[Path, ...], save: Path | None, spawn: bool, se
         click.echo(f"serving at {url} (open it with `rerun {url}`); Ctrl-C to stop", err=True)
         while True:  # the server lives in this process
             time.sleep(3600)
-    names = [r.name for r in runs] if run_sequences else []
+    from ivos_bench.storage import as_path
+
+    names = [as_path(r).name for r in runs] if run_sequences else []
     out = save if save is not None else Path(recording.default_rrd_name(selection, names))
     path = recording.write_recording(index, out, selection, runs, run_sequences=run_sequences,
                                      polygons=not no_polygons)

@@ -19,6 +19,7 @@ from ivos_bench.atomic import atomic_path
 from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
+from ivos_bench.storage import StorePath
 from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
 from ivos_bench.viz.log import DEFAULT_BATCH
 from ivos_bench.viz.runs import Run
@@ -83,7 +84,7 @@ def log_recording(rec: rr.RecordingStream, idx: Any, sequence_ids: Iterable[str]
 
 
 def _open(index: Any) -> Any:
-    if isinstance(index, (str, os.PathLike)):
+    if isinstance(index, (str, os.PathLike, StorePath)):
         from ivos_bench import open_index
 
         return open_index(index)

@@ -25,6 +25,7 @@ from ivos_bench.run_folder import (
     PSEUDO_NEGATIVE_VALUE,
     PSEUDO_POSITIVE_VALUE,
 )
+from ivos_bench.storage import AnyPath, StorePath
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
@@ -45,7 +46,7 @@ _JPEG_MAGIC = b"\xff\xd8\xff"
 JPEG_QUALITY = 90
 
 
-def frame_jpeg(path: Path, rgb: np.ndarray | None = None) -> bytes:
+def frame_jpeg(path: AnyPath, rgb: np.ndarray | None = None) -> bytes:
     """The frame as JPEG bytes: the file's own bytes when it is a JPEG, else the decoded
     image (``rgb``, or the file read with OpenCV) encoded at :data:`JPEG_QUALITY`."""
     try:
@@ -68,7 +69,7 @@ def frame_jpeg(path: Path, rgb: np.ndarray | None = None) -> bytes:
     return bytes(buf.tobytes())
 
 
-def _read_bytes(path: Path) -> bytes:
+def _read_bytes(path: AnyPath) -> bytes:
     try:
         return path.read_bytes()
     except OSError as exc:
@@ -146,19 +147,19 @@ def _grey8_png(data: bytes) -> bool:
     return header.bit_depth == 8 and header.colour_type == 0
 
 
-def _by_name(files: dict[str, Path], frame_of: dict[str, int],
-             sequence_id: str) -> tuple[list[int], list[Path]]:
+def _by_name(files: dict[str, AnyPath], frame_of: dict[str, int],
+             sequence_id: str) -> tuple[list[int], list[AnyPath]]:
     """Frame indices and files, in frame order; a file named after no frame of the
     sequence is an IvosError (the run is of other frames than the index has)."""
     for name, path in files.items():
         if name not in frame_of:
             raise IvosError(f"{sequence_id} has no frame named {name!r} in the index",
                             file=path)
-    pairs = sorted((frame_of[n], p) for n, p in files.items())
+    pairs = sorted(((frame_of[n], p) for n, p in files.items()), key=lambda t: t[0])
     return [f for f, _ in pairs], [p for _, p in pairs]
 
 
-def _pseudo_map(values: np.ndarray, path: Path) -> np.ndarray | None:
+def _pseudo_map(values: np.ndarray, path: AnyPath) -> np.ndarray | None:
     """Discrete pseudo-label PNG -> class ids; None when it holds other values (soft)."""
     uniq = np.unique(values)
     if not np.isin(uniq, (PSEUDO_NEGATIVE_VALUE, PSEUDO_POSITIVE_VALUE,
@@ -258,7 +259,7 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     p = paths(sequence_id)
     layout = SequenceLayout(sequence_id)
     log_annotation_context(rec, p.root, C.class_table(objects.instances, objects.categories))
-    root = Path(idx.root)
+    root = idx.root if isinstance(idx.root, StorePath) else Path(idx.root)
     bar = progress_bar(total=len(frames), desc=sequence_id, unit="frame", leave=False)
 
     def jpegs() -> Iterator[bytes]:
