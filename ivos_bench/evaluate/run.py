@@ -3,7 +3,7 @@
 The index and the results folder may be in a store (``ivos_bench.storage``): the results
 folder is listed once and each prediction PNG read on its own; worker processes get the
 index and the folder pickled with their filesystems (fsspec's are not fork-safe, so they
-start by forkserver or spawn), and a process-local store (``memory://``) is scored in
+are spawned), and a process-local store (``memory://``) is scored in
 this process.
 """
 
@@ -122,11 +122,11 @@ def _missing_paths(layout: ResultsLayout, jobs: Sequence[_Job]) -> list[AnyPath]
 
 def _pool_context(store: bool = False) -> Any:
     # fork shares the opened index with the workers; elsewhere they reopen it by path.
-    # A store's filesystem is not fork-safe: its workers start fresh and get it pickled.
-    methods = mp.get_all_start_methods()
+    # A store's filesystem is not fork-safe: its workers are spawned (with this process's
+    # environment now, where credentials may come from) and get it pickled.
     if store:
-        return mp.get_context("forkserver" if "forkserver" in methods else "spawn")
-    return mp.get_context("fork" if "fork" in methods else "spawn")
+        return mp.get_context("spawn")
+    return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
 
 
 def evaluate_results(idx: Any, results_dir: str | AnyPath, protocol: str,
