@@ -23,7 +23,7 @@ import stat
 import unicodedata
 import zipfile
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import IO, Any
@@ -33,6 +33,7 @@ from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.png import read_header
 from ivos_bench.progress import progress_bar
 from ivos_bench.run_folder import PREDICTIONS, RUN_JSON
+from ivos_bench.storage import AnyPath, StorePath, as_path, open_binary, relative
 
 MANIFEST_NAME = "SHA256SUMS"
 #: Fixed timestamp of every zip member, so that the same inputs give the same bytes.
@@ -345,8 +346,9 @@ def _verify_manifest(manifest: Path, sums: dict[str, str], zip_path: Path) -> No
 # --------------------------------------------------------------------------- pack
 
 
-def write_zip(out: Path, files: dict[str, Path | bytes]) -> dict[str, str]:
-    """Write a deterministic zip: ``files`` maps member path -> source file or bytes.
+def write_zip(out: Path, files: Mapping[str, AnyPath | bytes]) -> dict[str, str]:
+    """Write a deterministic zip: ``files`` maps member path -> source file (local or in a
+    store) or bytes.
 
     Members are written in sorted order, dated :data:`ZIP_DATE_TIME`, mode 0644,
     deflated at level 9, and a ``SHA256SUMS`` manifest of them all comes last, so that
@@ -376,13 +378,13 @@ def _zip_info(name: str) -> zipfile.ZipInfo:
     return info
 
 
-def _copy_hashing(src: Path | bytes, dst: IO[bytes]) -> str:
+def _copy_hashing(src: AnyPath | bytes, dst: IO[bytes]) -> str:
     digest = hashlib.sha256()
     if isinstance(src, bytes):
         digest.update(src)
         dst.write(src)
         return digest.hexdigest()
-    with open(src, "rb") as fh:
+    with open_binary(src) as fh:
         while chunk := fh.read(_CHUNK):
             digest.update(chunk)
             dst.write(chunk)
@@ -402,22 +404,26 @@ class PackSummary:
     sha256: str
 
 
-def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str, Path]:
+def check_predictions(results_dir: str | AnyPath, idx: Any, units: list[Any]
+                      ) -> dict[str, AnyPath]:
     """Check a results folder against the plan ``units`` on index ``idx`` and return
     {``<sequence_id>/<name>.png``: file} of every prediction in it.
 
     Refused (IvosError naming the file and frame): a scored frame without a prediction; a
     prediction of the wrong size, not a label PNG, or with values that are not the
     sequence's object ids (0/255 stands for the one scored object); a file that is not a
-    ``.png`` of a frame of the index, or a link.
+    ``.png`` of a frame of the index, or a link. ``results_dir`` may be in a store (a
+    URI): it is listed once, each PNG read on its own.
     """
     from ivos_bench.evaluate import prediction_path
     from ivos_bench.masks import read_label_png
     from ivos_bench.metrics.labels import prediction_labels
 
-    results_dir = Path(results_dir)
+    results_dir = as_path(results_dir)
     if not results_dir.is_dir():
         raise IvosError("the run has no predictions/ folder", file=results_dir)
+    if isinstance(results_dir, StorePath):
+        results_dir = results_dir.listed()  # one listing answers the checks below
     scored: dict[tuple[str, int], set[int]] = {}
     for unit in units:
         for ev in unit.evaluations:
@@ -450,16 +456,19 @@ def check_predictions(results_dir: Path, idx: Any, units: list[Any]) -> dict[str
     return _index_files(results_dir, idx)
 
 
-def _index_files(results_dir: Path, idx: Any) -> dict[str, Path]:
+def _index_files(results_dir: AnyPath, idx: Any) -> dict[str, AnyPath]:
     """Every file of the results folder, each checked to be a PNG of a frame of the index."""
     names: dict[str, set[str]] = {}
     table = idx.frames()
     for seq, name in zip(table["sequence_id"], table["name"], strict=True):
         names.setdefault(str(seq), set()).add(str(name))
-    found: dict[str, Path] = {}
-    for path in sorted(results_dir.rglob("*")):
-        rel = path.relative_to(results_dir).as_posix()
-        if path.is_symlink():
+    found: dict[str, AnyPath] = {}
+    below: list[AnyPath] = []  # a store has no links
+    below.extend(sorted(results_dir.rglob("*")) if isinstance(results_dir, Path)
+                 else sorted(results_dir.glob("**/*")))
+    for path in below:
+        rel = relative(path, results_dir)
+        if isinstance(path, Path) and path.is_symlink():
             raise IvosError("a prediction is a symbolic link; links are not packed", file=path)
         if path.is_dir():
             continue
@@ -475,15 +484,15 @@ def _index_files(results_dir: Path, idx: Any) -> dict[str, Path]:
     return found
 
 
-def pack_submission(run_dir: str | Path, out: str | Path, *,
-                    index: str | Path | None = None) -> PackSummary:
+def pack_submission(run_dir: str | AnyPath, out: str | Path, *,
+                    index: str | AnyPath | None = None) -> PackSummary:
     """Check the run at ``run_dir`` and write the submission zip ``out``.
 
     The run must be complete, not an oracle, cover whole splits and match its index
     (``index``, else the one run.json names; one is required): same dataset fingerprint,
     the protocol's plan; then :func:`check_predictions`. The zip holds ``run.json``,
     ``predictions/...`` and ``SHA256SUMS``, written by :func:`write_zip` (same run, same
-    bytes).
+    bytes). ``run_dir`` and ``index`` may be URIs (``s3://...``); ``out`` is local.
     """
     from ivos_bench.leaderboard.from_run import raise_missing_index
     from ivos_bench.leaderboard.run_record import (
@@ -506,7 +515,8 @@ def pack_submission(run_dir: str | Path, out: str | Path, *,
     units = plan_of(run, idx)
     check_plan(run, units)
     predictions = check_predictions(run.run_dir / PREDICTIONS, idx, units)
-    files: dict[str, Path | bytes] = {f"{PREDICTIONS}/{rel}": p for rel, p in predictions.items()}
+    files: dict[str, AnyPath | bytes] = {f"{PREDICTIONS}/{rel}": p
+                                         for rel, p in predictions.items()}
     files[RUN_JSON] = run.path
     out = Path(out)
     write_zip(out, files)

@@ -74,7 +74,8 @@ def entry_from_run(run: RunRecord, scores: dict[str, dict[str, float]], *,
         source=Source(run=f"run of {created}: {seg.get('class') or seg.get('spec')}, seed "
                           f"{run.raw.get('seed')}, selection "
                           f"{dict(run.selection) or 'everything'}"))
-    return entry_from_dict(_to_dict(entry), run.path)
+    return entry_from_dict(_to_dict(entry),
+                           run.path if isinstance(run.path, Path) else str(run.path))
 
 
 def add_run(run_dir: str | Path, leaderboard_dir: str | Path, name: str | None = None, *,

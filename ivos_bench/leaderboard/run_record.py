@@ -6,11 +6,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from ivos_bench import run_folder as rf
 from ivos_bench.errors import IvosError
+from ivos_bench.storage import AnyPath, as_path
 
 #: Selection keys a run may restrict and still stand for the benchmark: whole splits only.
 WHOLE_SPLIT_KEYS = frozenset({"split"})
@@ -20,7 +20,7 @@ WHOLE_SPLIT_KEYS = frozenset({"split"})
 class RunRecord:
     """The parts of ``run.json`` the leaderboard uses (``raw`` is all of it)."""
 
-    path: Path
+    path: AnyPath
     raw: Mapping[str, Any]
     status: str
     protocol: str
@@ -32,12 +32,12 @@ class RunRecord:
     units: list[Mapping[str, Any]]
 
     @property
-    def run_dir(self) -> Path:
+    def run_dir(self) -> AnyPath:
         return self.path.parent
 
 
 def _field(data: Mapping[str, Any], dotted: str, kind: type | tuple[type, ...],
-           path: Path) -> Any:
+           path: AnyPath) -> Any:
     value: Any = data
     for part in dotted.split("."):
         if not isinstance(value, Mapping) or part not in value:
@@ -52,10 +52,11 @@ def _field(data: Mapping[str, Any], dotted: str, kind: type | tuple[type, ...],
     return value
 
 
-def read_run(run_dir: str | Path) -> RunRecord:
-    """Read ``run_dir/run.json`` (``ivos_bench.run_folder.read_run_json``); IvosError naming
-    the field when a field the leaderboard needs is missing or mistyped."""
-    path = Path(run_dir) / rf.RUN_JSON
+def read_run(run_dir: str | AnyPath) -> RunRecord:
+    """Read ``run_dir/run.json`` (``ivos_bench.run_folder.read_run_json``; ``run_dir`` a
+    folder or a URI); IvosError naming the field when a field the leaderboard needs is
+    missing or mistyped."""
+    path = as_path(run_dir) / rf.RUN_JSON
     data = rf.read_run_json(run_dir)
     units = _field(data, "units", list, path)
     if not all(isinstance(u, Mapping) for u in units):
@@ -109,14 +110,13 @@ def check_whole_splits(run: RunRecord) -> None:
                         file=run.path)
 
 
-def open_run_index(run: RunRecord, index: str | Path | None) -> Any | None:
+def open_run_index(run: RunRecord, index: str | AnyPath | None) -> Any | None:
     """The index to re-check the run against: ``index`` if given, else the one run.json
-    names when it still exists, else None. Refuses an index whose dataset fingerprint
-    (or name) differs from what the run claims."""
+    names when it still exists, else None (either may be a URI). Refuses an index whose
+    dataset fingerprint (or name) differs from what the run claims."""
     from ivos_bench import open_index
 
-    path = Path(index) if index is not None else (
-        Path(run.index_path) if run.index_path and Path(run.index_path).is_dir() else None)
+    path = as_path(index) if index is not None else _existing_index(run.index_path)
     if path is None:
         return None
     idx = open_index(path)
@@ -204,3 +204,15 @@ def check_scores_cover(run: RunRecord, scores: Any, units: list[Any] | None) -> 
                     raise IvosError(f"scores.parquet does not hold {ev.get('frames')} scored "
                                     f"frames of object {obj} in {ev.get('sequence_id')}",
                                     file=where)
+
+
+def _existing_index(index_path: str | None) -> AnyPath | None:
+    """The index folder run.json names, when it is there (None when it is not, or its
+    store cannot be reached)."""
+    if not index_path:
+        return None
+    try:
+        path = as_path(index_path)
+        return path if path.is_dir() else None
+    except (OSError, IvosError):
+        return None
