@@ -49,3 +49,22 @@ def test_submit_a_missing_run_uri(s3: S3Server, tmp_path: Path,
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {bucket}/run: ")
     assert not (tmp_path / "x.zip").exists()
+
+
+def test_evaluate_a_submission_zip_in_s3(
+        world: World, s3: S3Server, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert world.run is not None
+    zip_path = tmp_path / "sub.zip"
+    assert run_main(["submit", str(world.run), "-o", str(zip_path)], capsys)[0] == 0
+    bucket = s3.bucket("submit-eval")
+    s3.filesystem().pipe_file(f"{bucket}/sub.zip", zip_path.read_bytes())
+    code, local, _ = run_main(["evaluate", str(world.index), "--submission", str(zip_path),
+                               "--protocol", "hri"], capsys)
+    assert code == 0
+    code, remote, err = run_main(["evaluate", str(world.index), "--submission",
+                                  f"s3://{bucket}/sub.zip", "--protocol", "hri"], capsys)
+    assert code == 0, err
+    assert remote == local
+    code, _, err = run_main(["evaluate", str(world.index), "--submission",
+                             f"s3://{bucket}/nope.zip", "--protocol", "hri"], capsys)
+    assert code != 0 and err.strip() == f"error: s3://{bucket}/nope.zip: no such file"
