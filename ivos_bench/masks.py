@@ -22,15 +22,17 @@ from ivos_bench.png import encode_grey_png, encode_label_png, fast_decode
 from ivos_bench.storage import AnyPath, as_path
 
 
-def read_label_png(path: str | AnyPath) -> np.ndarray:
+def read_label_png(path: str | AnyPath, data: bytes | None = None) -> np.ndarray:
     """uint8 (H, W) from a PNG: palette ("P") PNGs give their indices, grayscale ("L",
     e.g. 0/255 masks) their values, 1-bit PNGs 0/255. RGB(A) or 16-bit images raise
     IvosError: colours are not labels. Unreadable files raise InputUnreadable. 8-bit PNGs
     are decoded by :func:`ivos_bench.png.fast_decode` (the same values as Pillow's).
-    ``path``: a local path or a file in a store (a URI or StorePath: one read)."""
+    ``path``: a local path or a file in a store (a URI or StorePath: one read); ``data``:
+    its bytes when the caller has read them already (then ``path`` names it in errors)."""
     path = as_path(path)
     try:
-        data = path.read_bytes()
+        if data is None:
+            data = path.read_bytes()
         fast = fast_decode(data)  # 8-bit grey/palette: no Pillow
         if fast is not None:
             return fast

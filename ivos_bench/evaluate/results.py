@@ -13,7 +13,7 @@ URI or StorePath); a store's folder is listed once and each PNG read on its own.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -90,9 +90,30 @@ def results_layout(results_dir: str | AnyPath, sequence_ids: Iterable[str],
     return ResultsLayout(root, "nested")
 
 
-def read_prediction(path: AnyPath) -> NDArray[np.generic]:
+def read_prediction(path: AnyPath, data: bytes | None = None) -> NDArray[np.generic]:
     """A predicted label map, uint8 (H, W): palette indices of an indexed PNG or the grey
-    values (``ivos_bench.masks.read_label_png``); colour PNGs raise IvosError."""
+    values (``ivos_bench.masks.read_label_png``; ``data``: the file's bytes, already
+    read); colour PNGs raise IvosError."""
     from ivos_bench.masks import read_label_png
 
-    return read_label_png(path)
+    return read_label_png(path, data)
+
+
+def fetch_files(paths: Sequence[StorePath]) -> dict[StorePath, bytes]:
+    """The bytes of several files of one store, requested together (fsspec's ``cat`` of a
+    list: concurrent requests on S3, GCS, Azure); InputUnreadable naming the first file
+    that could not be read."""
+    from ivos_bench.errors import InputUnreadable
+
+    if not paths:
+        return {}
+    got = paths[0].fs.cat([p.path for p in paths], on_error="return")
+    out: dict[StorePath, bytes] = {}
+    for p in paths:
+        data = got.get(p.path) if isinstance(got, dict) else None
+        if isinstance(data, FileNotFoundError) or data is None:
+            raise InputUnreadable("no such file", file=p)
+        if isinstance(data, BaseException):
+            raise InputUnreadable(f"cannot read: {data}", file=p)
+        out[p] = bytes(data)
+    return out

@@ -23,7 +23,12 @@ from numpy.typing import NDArray
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.evaluate.matching import SequenceMatch, match_proposals
 from ivos_bench.evaluate.result import EvaluationResult
-from ivos_bench.evaluate.results import ResultsLayout, read_prediction, results_layout
+from ivos_bench.evaluate.results import (
+    ResultsLayout,
+    fetch_files,
+    read_prediction,
+    results_layout,
+)
 from ivos_bench.evaluate.scoring import (
     PAIR_COLUMNS,
     SCORE_COLUMNS,
@@ -69,11 +74,16 @@ def _run_job(job: _Job) -> dict[str, list[Any]]:
     preds: dict[int, NDArray[np.generic] | None] = {}
     sources: dict[int, str] = {}
     missing: frozenset[str] = w["missing"]
-    for fi, name in job.names:
-        path = layout.path(job.sequence_id, name)
+    paths = [(fi, layout.path(job.sequence_id, name)) for fi, name in job.names]
+    # a store's files of the chunk in one concurrent request; presence known from the
+    # caller's one listing
+    fetched = fetch_files([p for _, p in paths
+                           if isinstance(p, StorePath) and str(p) not in missing])
+    for fi, path in paths:
         sources[fi] = str(path)
-        if isinstance(path, StorePath):  # presence known from the caller's one listing
-            preds[fi] = None if str(path) in missing else read_prediction(path)
+        if isinstance(path, StorePath):
+            blob = fetched.get(path)
+            preds[fi] = None if blob is None else read_prediction(path, blob)
         else:
             preds[fi] = read_prediction(path) if path.is_file() else None
     rows: dict[str, list[Any]] = {c: [] for c in (PAIR_COLUMNS if w["matching"]
