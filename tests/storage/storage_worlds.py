@@ -4,7 +4,6 @@ run folder, each also copied to a store so that the same command can run on both
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -91,6 +90,3 @@ def copy_to_memory(folder: Path, uri: str) -> None:
         if p.is_file():
             fs.pipe_file(f"{base}/{p.relative_to(folder).as_posix()}", p.read_bytes())
 
-
-def relpaths(folder: Path) -> list[str]:
-    return sorted(os.path.relpath(p, folder) for p in folder.rglob("*") if p.is_file())
