@@ -44,11 +44,25 @@ from s3_server import S3Server  # noqa: E402
 CLI = [sys.executable, "-m", "ivos_bench"]
 
 
-def timed(argv: list[str], env: dict[str, str]) -> float:
-    """Wall seconds of ``ivos-bench ARGV`` in a fresh process (it must succeed)."""
+def process_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+SERVER_CPU: dict[str, list[float]] = {}
+
+
+def timed(argv: list[str], env: dict[str, str], step: str = "",
+          server: S3Server | None = None) -> float:
+    """Wall seconds of ``ivos-bench ARGV`` in a fresh process (it must succeed); the S3
+    server's CPU seconds meanwhile are kept under ``step``."""
+    before = process_cpu_s(server.process.pid) if server else 0.0
     start = time.perf_counter()
     done = subprocess.run([*CLI, *argv], capture_output=True, text=True, env=env)
     took = time.perf_counter() - start
+    if server is not None:
+        SERVER_CPU.setdefault(step, []).append(process_cpu_s(server.process.pid) - before)
     if done.returncode != 0:
         raise SystemExit(f"ivos-bench {' '.join(argv)} failed:\n{done.stderr[-2000:]}")
     return took
@@ -95,20 +109,25 @@ def main() -> None:
         files = s3.upload(world, f"{bucket}/world")
         upload_s = time.perf_counter() - t
         times: dict[str, list[float]] = {k: [] for k in (
-            "index local", "index s3", "run local", "run s3", "evaluate local", "evaluate s3")}
+            "index local", "index s3", "run local", "run s3-index", "run s3",
+            "evaluate local", "evaluate s3")}
         for r in range(args.repeat):
             lidx, lrun = work / f"world.index.{r}", work / f"run.{r}"
             sidx, srun = f"{bucket}/world.index.{r}", f"{bucket}/run.{r}"
             times["index local"].append(timed(["index", str(world), "-o", str(lidx)], env))
-            times["index s3"].append(timed(["index", f"{bucket}/world", "-o", sidx], env))
+            times["index s3"].append(timed(["index", f"{bucket}/world", "-o", sidx], env,
+                                           "index s3", s3))
             run = ["--segmenter", args.segmenter, "--protocol", "hri"]
             times["run local"].append(timed(["run", str(lidx), *run, "-o", str(lrun)], env))
-            times["run s3"].append(timed(["run", sidx, *run, "-o", srun], env))
+            times["run s3-index"].append(timed(["run", sidx, *run, "-o", str(lrun) + "-s3i"],
+                                               env, "run s3-index", s3))
+            times["run s3"].append(timed(["run", sidx, *run, "-o", srun], env, "run s3", s3))
             ev = ["--protocol", "hri"]
             times["evaluate local"].append(timed(
                 ["evaluate", str(lidx), "--results", str(lrun / "predictions"), *ev], env))
             times["evaluate s3"].append(timed(
-                ["evaluate", sidx, "--results", f"{srun}/predictions", *ev], env))
+                ["evaluate", sidx, "--results", f"{srun}/predictions", *ev], env,
+                "evaluate s3", s3))
         same = (digest_tree(local_tree(work / "run.0" / "predictions"))
                 == digest_tree(s3_tree(s3, f"{bucket}/run.0/predictions")))
         run_json = json.loads((work / "run.0" / "run.json").read_text())
@@ -131,12 +150,18 @@ def main() -> None:
     print(f"CPU: {cpu_model()} ({os.cpu_count()} cores); load average "
           f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end")
     print(f"S3 run predictions == local run predictions (bytes): {same}\n")
-    print("| step | counted | local s | local frames/s | S3 s | S3 frames/s | S3 / local time |")
-    print("|---|---|---|---|---|---|---|")
-    for step, (n, what) in per.items():
-        lo, hi = med[f"{step} local"], med[f"{step} s3"]
-        print(f"| {step} | {n} {what} | {lo:.2f} | {n / lo:,.0f} | {hi:.2f} | {n / hi:,.0f} "
-              f"| {hi / lo:.2f}x |")
+    print("| step | counted | local s | local frames/s | S3 s | S3 frames/s | S3 / local time "
+          "| S3 server CPU s |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = [("index", "index s3"), ("run", "run s3-index"), ("run", "run s3"),
+            ("evaluate", "evaluate s3")]
+    for step, key in rows:
+        n, what = per[step]
+        lo, hi = med[f"{step} local"], med[key]
+        label = {"run s3-index": "run (index in S3, RUN_DIR local)",
+                 "run s3": "run (index and RUN_DIR in S3)"}.get(key, step)
+        print(f"| {label} | {n} {what} | {lo:.2f} | {n / lo:,.0f} | {hi:.2f} | {n / hi:,.0f} "
+              f"| {hi / lo:.2f}x | {statistics.median(SERVER_CPU[key]):.1f} |")
     shutil.rmtree(work, ignore_errors=True)
 
 
