@@ -37,6 +37,12 @@ DEMO_PRESETS: tuple[str, ...] = ("tiny", "small", "medium")
 #: Which entries ``leaderboard show|render`` read (``ivos_bench.leaderboard.folders``): the
 #: shipped ones merged with the user's folder, only the shipped ones, only the folder's.
 LEADERBOARD_ENTRIES: tuple[str, ...] = ("all", "shipped", "folder")
+#: The IVOS teaching sessions' transformations and illuminations, the
+#: ``<transformation>`` and ``<illumination>`` folders of the raw layout
+#: (docs/data-layout.md, "Path components").
+TRANSFORMATIONS: tuple[str, ...] = ("translation", "scale", "planar_rotation",
+                                    "out_of_plane_rotation", "non_rigid")
+ILLUMINATIONS: tuple[str, ...] = ("daylight", "indoor")
 
 #: Metric families: which aggregation computes a score (``ivos_bench.evaluate.aggregate``).
 DAVIS, IVOS, FBMS = "davis", "ivos", "fbms"

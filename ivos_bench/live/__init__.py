@@ -1,0 +1,1 @@
+"""Live teaching: a camera, a segmenter and a recorder into the IVOS raw layout."""
