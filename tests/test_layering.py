@@ -32,7 +32,7 @@ LAYER = {
     "evaluate": 3,
     "harness": 4,
     "submission": 5, "leaderboard": 5, "viz": 5, "synth": 5,
-    "demo": 6,
+    "demo": 6, "live": 6,
     "cli": 7, "__main__": 7,
 }
 #: Imports between different entries of one layer that are part of the design.
