@@ -43,6 +43,8 @@ VERBS: dict[str, tuple[str, str]] = {
         "List installed segmenters."),
     "run": ("ivos_bench.cli.run:run",
         "Run a segmenter under a protocol into RUN_DIR."),
+    "live": ("ivos_bench.cli.live:live",
+        "Teach a segmenter on a camera or video stream; record it."),
     "evaluate": ("ivos_bench.cli.evaluate:evaluate",
         "Score results or a submission: J, F, mIoU, FBMS."),
     "leaderboard": ("ivos_bench.cli.leaderboard:leaderboard",

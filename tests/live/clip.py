@@ -70,8 +70,8 @@ def render(num_frames: int = 90, width: int = 320, height: int = 240,
         m = ((xx - cx) / rx) ** 2 + ((yy - cy) / ry) ** 2 <= 1.0
         img = bg.copy()
         ys, xs = np.nonzero(m)
-        ty = np.clip(ys - int(round(cy)) + tex.shape[0] // 2, 0, tex.shape[0] - 1)
-        tx = np.clip(xs - int(round(cx)) + tex.shape[1] // 2, 0, tex.shape[1] - 1)
+        ty = np.clip(ys - round(cy) + tex.shape[0] // 2, 0, tex.shape[0] - 1)
+        tx = np.clip(xs - round(cx) + tex.shape[1] // 2, 0, tex.shape[1] - 1)
         img[ys, xs] = tex[ty, tx]
         frames[i] = img.astype(np.uint8)
         masks[i] = m
