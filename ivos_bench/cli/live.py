@@ -66,7 +66,8 @@ def _sigint_sets(stop: threading.Event) -> Iterator[None]:
 @click.option("--duration", type=float, default=None, metavar="S",
               help="Stop after S seconds of stream.")
 @click.option("--no-pace", is_flag=True, help="Read a file or folder as fast as it is "
-              "consumed (no drop) instead of at its frame rate.")
+              "consumed instead of at its frame rate: nothing is dropped and every frame "
+              "after the teaching ones is segmented (adaptation is waited for).")
 @click.option("--fps", type=float, default=None,
               help="Frame rate of the source [default: the file's; folders 30].")
 @click.option("--queue", "queue_size", type=click.IntRange(min=1), default=2, show_default=True,
@@ -137,7 +138,7 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
                           duration_s=duration)
         session = LiveSession(seg, capture, plan, sequence_id=f"live/{instance}", name=name,
                               instance=instance, category=recorder.category if recorder
-                              else category, seed=seed,
+                              else category, seed=seed, wait_for_teach=no_pace,
                               viewer=stream.log if stream else None, recorder=recorder)
         click.echo(f"live: {name} on {source.name} ({source.size[0]}x{source.size[1]}, "
                    f"{source.fps:g} frames/s); Ctrl-C stops", err=True)

@@ -153,7 +153,8 @@ class LiveSession:
     """A session: ``seg`` (built, not taught) over ``capture`` (not started).
 
     ``sequence_id`` names the stream in ``TeachInfo`` (``live/<instance>``); ``viewer`` and
-    ``recorder`` are optional; ``stop`` ends the session when set (Ctrl-C), after the
+    ``recorder`` are optional; ``wait_for_teach`` takes no frame while ``teach`` runs (an
+    unpaced file: every frame after the teaching ones is segmented); ``stop`` ends the session when set (Ctrl-C), after the
     frame in hand. :meth:`run` returns the :class:`LiveStats`.
     """
 
@@ -165,6 +166,7 @@ class LiveSession:
     instance: str | None = None
     category: str | None = None
     seed: int = 0
+    wait_for_teach: bool = False
     viewer: Viewer | None = None
     recorder: Recorder | None = None
     stop: threading.Event = field(default_factory=threading.Event)
@@ -236,6 +238,8 @@ class LiveSession:
                 continue
             if teacher is None:
                 teacher = self._start_teach(taught, fps, work)
+                if self.wait_for_teach:
+                    teacher.finish(self.name)
             if teacher.done:
                 first = frame
                 break

@@ -155,7 +155,12 @@ def open_source(src: str, fps: float | None = None) -> FrameSource:
 
     text = src.strip()
     if text.lstrip("-").isdigit():
-        cap = cv2.VideoCapture(int(text))
+        level = cv2.utils.logging.getLogLevel()
+        cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)  # our error instead
+        try:
+            cap = cv2.VideoCapture(int(text))
+        finally:
+            cv2.utils.logging.setLogLevel(level)
         if not cap.isOpened():
             cap.release()
             raise IvosError(f"cannot open camera {text} (no such device here?)",
