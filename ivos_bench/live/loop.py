@@ -154,8 +154,8 @@ class LiveSession:
 
     ``sequence_id`` names the stream in ``TeachInfo`` (``live/<instance>``); ``viewer`` and
     ``recorder`` are optional; ``wait_for_teach`` takes no frame while ``teach`` runs (an
-    unpaced file: every frame after the teaching ones is segmented); ``stop`` ends the session when set (Ctrl-C), after the
-    frame in hand. :meth:`run` returns the :class:`LiveStats`.
+    unpaced file: every frame after the teaching ones is segmented); ``stop`` ends the
+    session when set (Ctrl-C), after the frame in hand. :meth:`run` returns the :class:`LiveStats`.
     """
 
     seg: Segmenter

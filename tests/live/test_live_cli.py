@@ -77,7 +77,7 @@ def test_live_logs_every_shown_frame_and_records_an_indexable_session(
     assert len(list((session / "frames").iterdir())) == n["shown"]
     meta = json.loads((session / "session.json").read_text())
     assert meta.get("interrupted") in (None, False)
-    code, out, err = run_main(["index", str(root), "-o", str(tmp_path / "ds.index")], capsys)
+    code, _, err = run_main(["index", str(root), "-o", str(tmp_path / "ds.index")], capsys)
     assert code == 0, err
     from ivos_bench import open_index
 

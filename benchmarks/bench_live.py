@@ -1,0 +1,88 @@
+"""Live teaching speed of the bundled lite MotAdapt-2 (``motadapt-discrete``) at 320x240 on
+CPU: adaptation (``teach``) time, then sustained segmentation throughput and latency
+(capture to result, median and p95) once adapted, the way ``ivos-bench live`` runs it.
+
+Two sessions on the test clip (tests/live/clip.py, 15 frames/s): unpaced (``--no-pace``:
+throughput the loop sustains) and paced at the clip's rate (a camera: latency, drops).
+Targets: >= 15 frames/s once adapted, adaptation <= 5 s. Usage:
+
+    .venv/bin/python benchmarks/bench_live.py [--threads 2] [--frames 150] \\
+        [--write benchmarks/results/live.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks"), str(ROOT / "tests" / "live")]
+
+from ivos_bench.live.loop import LiveStats  # noqa: E402
+
+
+def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool) -> LiveStats:
+    from ivos_bench.harness.discovery import resolve
+    from ivos_bench.harness.params import build_config
+    from ivos_bench.live.loop import LiveSession, TeachPlan
+    from ivos_bench.live.source import Capture, open_source
+
+    cls = resolve("motadapt-discrete").cls
+    seg = cls(build_config(cls.Config, {"threads": threads}, cls.name))
+    source = open_source(str(clip_path))
+    return LiveSession(seg, Capture(source, 2, pace=pace), TeachPlan(frames=teach_frames),
+                       sequence_id="live/toy1", name=cls.name, instance="toy1",
+                       wait_for_teach=not pace).run()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--teach-frames", type=int, default=3)
+    ap.add_argument("--write", default="")
+    args = ap.parse_args()
+
+    import torch
+    from clip import make_clip
+    from machine import cpu_model
+
+    torch.set_num_threads(args.threads)
+    before = " ".join(f"{v:.2f}" for v in os.getloadavg())
+    with tempfile.TemporaryDirectory() as tmp:
+        clip = make_clip(Path(tmp) / "clip.avi", num_frames=args.frames)
+        rows = []
+        for pace in (False, True):
+            s = _session(clip.path, args.threads, args.teach_frames, pace)
+            rows.append((pace, s))
+    load = " ".join(f"{v:.2f}" for v in os.getloadavg())
+    cmd = (f"ivos-bench live --segmenter motadapt-discrete --source clip.avi (320x240, "
+           f"{args.frames} frames, 15 fps) --teach-frames {args.teach_frames} "
+           f"--param threads={args.threads} [--no-pace]")
+    lines = [
+        f"Command: `{cmd}` (in process, no viewer, no recording)  ",
+        f"CPU: {cpu_model()}, {os.cpu_count()} cores, torch threads {args.threads}  ",
+        f"Load average (1/5/15 min): before {before}, after {load}",
+        "",
+        "| session | adaptation [s] | segmented | dropped | frames/s | latency median [ms] "
+        "| latency p95 [ms] |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for pace, s in rows:
+        med, p95 = s.latency_ms(0.5), s.latency_ms(0.95)
+        lines.append(
+            f"| {'paced 15 fps (camera)' if pace else 'unpaced (--no-pace)'} | "
+            f"{s.teach_s:.2f} | {s.segmented} | {s.dropped} | "
+            f"{s.fps:.1f} | {med or 0:.0f} | {p95 or 0:.0f} |")
+    lines += ["", "Targets: >= 15 frames/s once adapted; adaptation <= 5 s."]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        Path(args.write).write_text("# Live teaching (benchmarks/bench_live.py)\n\n" + text + "\n")
+
+
+if __name__ == "__main__":
+    main()
