@@ -35,7 +35,7 @@ def _background(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
     bg = rng.integers(60, 110, size=(h, w, 3)).astype(np.float32)
     for _ in range(40):
         y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
-        hh, ww = int(rng.integers(8, h // 3)), int(rng.integers(8, w // 3))
+        hh, ww = int(rng.integers(8, max(h // 3, 9))), int(rng.integers(8, max(w // 3, 9)))
         bg[y0:y0 + hh, x0:x0 + ww] = rng.integers(30, 150, size=3)
     yy, xx = np.mgrid[0:h, 0:w]
     bg += 12 * np.sin(xx / 5.0)[..., None] * np.cos(yy / 7.0)[..., None]

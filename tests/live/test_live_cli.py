@@ -204,3 +204,42 @@ def test_ctrl_c_stops_cleanly_with_a_complete_recording(clip: Clip, tmp_path: Pa
                           str(tmp_path / "ds.index")], cwd=ROOT, env=env, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr
+
+
+def test_frames_keep_being_shown_while_the_segmenter_adapts(
+        clip: Clip, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Paced, a teach that takes 1 s runs in the background: the frames of that second are
+    logged (the teaching stream) but not segmented; segmentation starts after it."""
+    rrd = tmp_path / "live.rrd"
+    code, _, err = run_main(["live", "--segmenter", f"{PLUGINS}:Bright", "--source",
+                             str(clip.path), "--fps", "30", "--teach-seconds", "0.2",
+                             "--param", "teach_delay=1.0", "--save", str(rrd)], capsys)
+    assert code == 0, err
+    n = _summary(err)
+    assert n["teaching"] == 6 and n["adapting"] >= 15  # ~30 frames in that second
+    assert n["segmented"] > 0 and n["shown"] == n["teaching"] + n["adapting"] + n["segmented"]
+    rows = _rows(rrd)
+    assert len(rows["/live/image"]) == n["shown"]
+    first_segmented = min(f for f in rows["/live/prediction"] if f is not None)
+    shown = sorted(f for f in rows["/live/image"] if f is not None)
+    assert shown.index(first_segmented) == n["teaching"] + n["adapting"]
+    import re
+
+    m = re.search(r"adaptation: ([0-9.]+) s on 6 frames \(6 pseudo-labels\)", err)
+    assert m and float(m.group(1)) >= 1.0, err
+
+
+def test_viewer_options_are_checked(clip: Clip, capsys: pytest.CaptureFixture[str],
+                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    code, _, err = run_main(["live", "--segmenter", f"{PLUGINS}:Bright", "--source",
+                             str(clip.path), "--spawn"], capsys)
+    assert code == 1 and "no rerun viewer can be started here" in err, err
+    code, _, err = run_main(["live", "--segmenter", f"{PLUGINS}:Bright", "--source",
+                             str(clip.path), "--spawn", "--save", "x.rrd"], capsys)
+    assert code == 1 and "at most one of --spawn, --connect and --save" in err, err
+    code, _, err = run_main(["live", "--segmenter", f"{PLUGINS}:Bright", "--source",
+                             str(clip.path), "--teach-frames", "2", "--teach-seconds", "1"],
+                            capsys)
+    assert code == 1 and "not both" in err, err
