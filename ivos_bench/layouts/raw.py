@@ -177,9 +177,11 @@ def read_session(root: AnyPath, folder: AnyPath, kind: str) -> RawSession:
 def session_folders(root: AnyPath) -> list[tuple[AnyPath, str]]:
     """``(folder, kind)`` of every session below ``root``, sorted by sequence id (nothing is
     read). A session is a folder ``teaching/*/*/*/*`` (kind ``teaching``) or ``tasks/*/*/*``
-    (kind ``task``) holding ``session.json``."""
+    (kind ``task``) holding ``session.json``, none of whose names starts with ``.``
+    (hidden folders, such as the staging folder of a recording, are no sessions)."""
     found = [(meta_path.parent, kind) for kind, pattern in _SESSION_GLOBS
-             for meta_path in root.glob(f"{pattern}/{SESSION_FILE}")]
+             for meta_path in root.glob(f"{pattern}/{SESSION_FILE}")
+             if not any(p.startswith(".") for p in relative(meta_path.parent, root).split("/"))]
     return sorted(found, key=lambda fk: relative(fk[0], root))
 
 

@@ -315,3 +315,19 @@ def test_polygons_rasterize_to_the_mask_less_its_specks(mask: np.ndarray,
         assert not (got & m).any()
         got |= m
     np.testing.assert_array_equal(got, want)
+
+
+def test_a_leftover_staging_folder_is_no_session(recorded: tuple[Path, dict[int, np.ndarray]],
+                                                 tmp_path: Path) -> None:
+    """A process killed between writing session.json and the final rename leaves a
+    hidden staging folder with a session.json: the loaders skip it, validate warns."""
+    import shutil
+
+    from ivos_bench.layouts.raw import find_sessions
+
+    root = tmp_path / "ds"
+    shutil.copytree(recorded[0], root)
+    shutil.copytree(root / SEQ, (root / SEQ).with_name(".indoor.0badc0de.partial"))
+    assert [s.sequence_id for s in find_sessions(root)] == [SEQ]
+    codes = [(p.code, p.severity) for p in validate_path(root) if p.code == "session-path"]
+    assert codes == [("session-path", "warning")]
