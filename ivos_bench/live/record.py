@@ -21,13 +21,14 @@ Decisions:
   ``session.json`` (a teaching demonstration stopped with Ctrl-C is still data); a
   recorder with no frame publishes nothing (and an old session under ``force`` stays).
 * Masks -> regions (:func:`mask_polygons`): one polygon region per 8-connected component
-  of the mask, traced along pixel edges by
-  :func:`ivos_bench.synth.raster.mask_polygon`, so the regions rasterize (pixel-centre
-  rule) back to exactly the mask less its specks. One polygon per component is what VIA
-  users edit best (one piece, one outline to drag); a hole inside a component stays in
-  that component's polygon as a zero-width bridge. Components of fewer than
-  :data:`MIN_COMPONENT_PIXELS` pixels are specks and dropped; an empty mask gives no
-  region (the index counts only frames with regions as annotated).
+  of the mask, traced along pixel edges by :func:`ivos_bench.synth.raster.mask_polygon`,
+  so the regions rasterize (pixel-centre rule) back to exactly the mask less its specks
+  and small holes. One polygon per component is what VIA users edit best (one piece, one
+  outline to drag); a larger hole stays in its component's polygon, joined by a
+  zero-width bridge. Components of fewer than :data:`MIN_COMPONENT_PIXELS` pixels are
+  specks and dropped, and holes of fewer pixels filled (a ragged edge would give dozens
+  of bridges: hard to edit, slow to trace); an empty mask gives no region (the index
+  counts only frames with regions as annotated).
 * The VIA project lists every frame (a curator can add regions to any frame) and
   defines the IVOS attributes with this session's category and instance as defaults.
 """
@@ -56,7 +57,8 @@ from ivos_bench.vocab import ILLUMINATIONS, TRANSFORMATIONS
 
 #: JPEG quality of the recorded frames (OpenCV's libjpeg scale, 0-100).
 JPEG_QUALITY = 90
-#: Mask components with fewer pixels than this (8-connected) are specks: no region.
+#: Mask components (8-connected) with fewer pixels than this are specks: no region;
+#: holes (4-connected) with fewer pixels are filled.
 MIN_COMPONENT_PIXELS = 16
 #: ``recorded_by`` of the sessions written here.
 RECORDED_BY = "ivos-bench live"
@@ -68,12 +70,26 @@ class _Discard(Exception):
     """Thrown into the staging context to drop the staging folder."""
 
 
+def _fill_small_holes(crop: np.ndarray, min_pixels: int) -> None:
+    """Fill, in place, the holes of a bool mask whose border row and column are
+    background: the 4-connected background pieces, other than the one touching the
+    border, of fewer than ``min_pixels`` pixels."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats((~crop).view(np.uint8),
+                                                           connectivity=4)
+    outside = int(labels[0, 0])
+    small = [j for j in range(1, n) if j != outside and stats[j, cv2.CC_STAT_AREA] < min_pixels]
+    if small:
+        crop[np.isin(labels, small)] = True
+
+
 def mask_polygons(mask: np.ndarray, min_pixels: int = MIN_COMPONENT_PIXELS) -> list[np.ndarray]:
     """Polygons of a bool (H, W) mask: one per 8-connected component of at least
     ``min_pixels`` pixels, each an int64 (N, 2) x/y array of pixel-corner vertices
     (pixel (r, c) covers [c, c+1) x [r, r+1)) whose pixel-centre rasterization is exactly
-    that component (holes joined by zero-width bridges). Components are ordered by their
-    first pixel in row-major order. An empty mask gives ``[]``."""
+    that component with its holes (4-connected) of fewer than ``min_pixels`` pixels
+    filled; larger holes stay, joined to the outline by zero-width bridges. Components
+    come in OpenCV's label order (deterministic). An empty mask gives ``[]``; IvosError
+    for a mask that is not 2-D."""
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise IvosError(f"a mask must be 2-D (H, W), not of shape {m.shape}")
@@ -85,12 +101,13 @@ def mask_polygons(mask: np.ndarray, min_pixels: int = MIN_COMPONENT_PIXELS) -> l
         x, y, w, h, area = (int(v) for v in stats[k])
         if area < min_pixels:
             continue
-        crop = labels[y:y + h, x:x + w] == k
-        poly = mask_polygon(np.pad(crop, 1))
+        crop = np.pad(labels[y:y + h, x:x + w] == k, 1)
+        if min_pixels > 1:
+            _fill_small_holes(crop, min_pixels)
+        poly = mask_polygon(crop)
         if poly is None:  # pragma: no cover - a component has pixels
             continue
         out.append(np.asarray(poly, dtype=np.int64) + np.array([x - 1, y - 1]))
-    # connectedComponents numbers components in row-major order of their first pixel
     return out
 
 

@@ -298,23 +298,55 @@ masks = st.integers(1, 20).flatmap(lambda h: st.integers(1, 20).flatmap(
     lambda w: arrays(np.bool_, (h, w))))
 
 
+def _expected(mask: np.ndarray, min_pixels: int) -> tuple[int, np.ndarray]:
+    """Independently of the module: the 8-connected components of at least
+    ``min_pixels`` pixels, each with its 4-connected holes under ``min_pixels`` filled."""
+    from scipy import ndimage
+
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3)))
+    want = np.zeros_like(mask)
+    kept = 0
+    for k in range(1, n + 1):
+        comp = labels == k
+        if comp.sum() < min_pixels:
+            continue
+        kept += 1
+        holes, m = ndimage.label(~np.pad(comp, 1))  # 4-connected background pieces
+        for j in range(1, m + 1):
+            piece = holes == j
+            if not piece[0, 0] and piece.sum() < min_pixels:
+                comp |= piece[1:-1, 1:-1]
+        want |= comp
+    return kept, want
+
+
 @settings(max_examples=300, deadline=None)
 @given(masks, st.sampled_from([0, 1, 3, MIN_COMPONENT_PIXELS]))
-def test_polygons_rasterize_to_the_mask_less_its_specks(mask: np.ndarray,
-                                                        min_pixels: int) -> None:
+def test_polygons_rasterize_to_the_mask_less_specks_and_small_holes(
+        mask: np.ndarray, min_pixels: int) -> None:
     h, w = mask.shape
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8),
-                                                           connectivity=8)
-    kept = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= min_pixels]
-    want = np.isin(labels, kept) & mask
+    kept, want = _expected(mask, min_pixels)
     polys = mask_polygons(mask, min_pixels)
-    assert len(polys) == len(kept)  # one polygon per kept component
+    assert len(polys) == kept  # one polygon per kept component
     got = np.zeros_like(mask)
     for p in polys:
         m = polygon_mask(p, h, w)
         assert not (got & m).any()
         got |= m
     np.testing.assert_array_equal(got, want)
+    if min_pixels <= 1:
+        np.testing.assert_array_equal(got, mask)  # exact
+
+
+def test_small_holes_are_filled_large_ones_kept() -> None:
+    m = np.zeros((30, 30), bool)
+    m[2:28, 2:28] = True
+    m[5:7, 5:7] = False  # 4 pixels: filled
+    m[15:20, 15:20] = False  # 25 pixels: kept
+    (poly,) = mask_polygons(m)
+    want = m.copy()
+    want[5:7, 5:7] = True
+    np.testing.assert_array_equal(polygon_mask(poly, 30, 30), want)
 
 
 def test_a_leftover_staging_folder_is_no_session(recorded: tuple[Path, dict[int, np.ndarray]],
