@@ -175,6 +175,9 @@ class SessionRecorder:
         self._frame_sizes: list[int] = []
         self._polygons: dict[int, list[np.ndarray]] = {}
         self._closed = False
+        self._force = force
+        self._made = [p for p in (self._dir.parent, *self._dir.parent.parents)
+                      if p.is_relative_to(self.root) and p != self.root and not p.exists()]
         self._stage_cm = atomic_dir(self._dir, force=force)
         self._stage = self._stage_cm.__enter__()
         (self._stage / FRAMES_DIR).mkdir()
@@ -286,14 +289,20 @@ class SessionRecorder:
         replaced under ``force``). ``interrupted``: the recording was cut short; what was
         recorded is kept, marked ``"interrupted": true``. With no frame recorded nothing is
         published. Returns :attr:`session_dir`; closing again does nothing. On an error
-        the staging folder is removed and the dataset is left as it was."""
+        the staging folder is removed and the dataset is left as it was; without
+        ``force``, a session another recorder published meanwhile is kept and this one
+        discarded (IvosError)."""
         if self._closed:
             return self._dir
         self._closed = True
         cm = self._stage_cm
         if not self._frame_sizes:
-            cm.__exit__(_Discard, _Discard(), None)
+            self._discard()
             return self._dir
+        if not self._force and (self._dir.exists() or self._dir.is_symlink()):
+            self._discard()
+            raise IvosError("another recording made this session meanwhile; this one is "
+                            "discarded (use --force to replace it)", file=self._dir)
         try:
             (self._stage / ANNOTATION_FILE).write_text(
                 render_via(self._project(), 2, "json"), encoding="utf-8")
@@ -304,6 +313,15 @@ class SessionRecorder:
             raise
         cm.__exit__(None, None, None)
         return self._dir
+
+    def _discard(self) -> None:
+        """Remove the staging folder and the (empty) folders made for the session."""
+        self._stage_cm.__exit__(_Discard, _Discard(), None)
+        for folder in self._made:  # innermost first
+            try:
+                folder.rmdir()
+            except OSError:  # not empty (another session), or gone
+                break
 
     def __enter__(self) -> SessionRecorder:
         return self
@@ -316,7 +334,7 @@ class SessionRecorder:
         if not getattr(self, "_closed", True):
             self._closed = True
             with contextlib.suppress(Exception):  # best effort at interpreter shutdown
-                self._stage_cm.__exit__(_Discard, _Discard(), None)
+                self._discard()
 
 
 __all__ = ["JPEG_QUALITY", "MIN_COMPONENT_PIXELS", "RECORDED_BY", "SessionRecorder",

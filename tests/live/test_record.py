@@ -198,7 +198,22 @@ def test_exception_before_any_frame_leaves_no_session(tmp_path: Path) -> None:
         raise KeyboardInterrupt
     assert not (root / "teaching/mug/mug2/translation/indoor").exists()
     assert _leftovers(root) == []
-    assert (root / "dataset.json").is_file()
+    assert sorted(p.name for p in root.iterdir()) == ["dataset.json"]  # no empty folders
+
+
+def test_a_session_published_meanwhile_is_not_replaced(tmp_path: Path) -> None:
+    root = tmp_path / "ds"
+    first = SessionRecorder(root, instance="mug2", fps=30, width=W, height=H)
+    second = SessionRecorder(root, instance="mug2", fps=30, width=W, height=H)
+    for rec, n in ((first, 2), (second, 3)):
+        for i in range(n):
+            rec.add_frame(_frame(i))
+    first.close()
+    with pytest.raises(IvosError, match="meanwhile"):
+        second.close()
+    meta = json.loads((first.session_dir / "session.json").read_text())
+    assert meta["num_frames"] == 2
+    assert _leftovers(root) == []
 
 
 def test_failed_close_leaves_no_staging_and_no_session(tmp_path: Path,
