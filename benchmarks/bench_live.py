@@ -24,7 +24,8 @@ sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks"), str(ROOT / "tests" / "live"
 from ivos_bench.live.loop import LiveStats  # noqa: E402
 
 
-def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool) -> LiveStats:
+def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool,
+             max_frames: int) -> LiveStats:
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config
     from ivos_bench.live.loop import LiveSession, TeachPlan
@@ -33,15 +34,19 @@ def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool) -> Li
     cls = resolve("motadapt-discrete").cls
     seg = cls(build_config(cls.Config, {"threads": threads}, cls.name))
     source = open_source(str(clip_path))
-    return LiveSession(seg, Capture(source, 2, pace=pace), TeachPlan(frames=teach_frames),
+    capture = Capture(source, 2, pace=pace, max_frames=max_frames)
+    return LiveSession(seg, capture, TeachPlan(frames=teach_frames),
                        sequence_id="live/toy1", name=cls.name, instance="toy1",
                        wait_for_teach=not pace).run()
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--frames", type=int, default=150)
+    ap.add_argument("--threads", default="2,1",
+                    help="torch thread counts to measure, comma-separated")
+    ap.add_argument("--frames", type=int, default=150, help="frames of the unpaced session")
+    ap.add_argument("--paced-seconds", type=float, default=40.0,
+                    help="length of the paced session, s (adaptation included)")
     ap.add_argument("--teach-frames", type=int, default=3)
     ap.add_argument("--write", default="")
     args = ap.parse_args()
@@ -50,31 +55,37 @@ def main() -> None:
     from clip import make_clip
     from machine import cpu_model
 
-    torch.set_num_threads(args.threads)
+    threads = [int(t) for t in args.threads.split(",")]
     before = " ".join(f"{v:.2f}" for v in os.getloadavg())
     with tempfile.TemporaryDirectory() as tmp:
-        clip = make_clip(Path(tmp) / "clip.avi", num_frames=args.frames)
+        paced_frames = int(args.paced_seconds * 15)
+        clip = make_clip(Path(tmp) / "clip.avi", num_frames=max(args.frames, paced_frames))
         rows = []
-        for pace in (False, True):
-            s = _session(clip.path, args.threads, args.teach_frames, pace)
-            rows.append((pace, s))
+        for n in threads:
+            torch.set_num_threads(n)
+            for pace in (False, True):
+                s = _session(clip.path, n, args.teach_frames, pace,
+                             paced_frames if pace else args.frames)
+                rows.append((n, pace, s))
     load = " ".join(f"{v:.2f}" for v in os.getloadavg())
     cmd = (f"ivos-bench live --segmenter motadapt-discrete --source clip.avi (320x240, "
-           f"{args.frames} frames, 15 fps) --teach-frames {args.teach_frames} "
-           f"--param threads={args.threads} [--no-pace]")
+           f"15 fps) --teach-frames {args.teach_frames} --param threads=T "
+           f"(--no-pace --max-frames {args.frames} | --max-frames {paced_frames})")
     lines = [
         f"Command: `{cmd}` (in process, no viewer, no recording)  ",
-        f"CPU: {cpu_model()}, {os.cpu_count()} cores, torch threads {args.threads}  ",
+        f"CPU: {cpu_model()}, {os.cpu_count()} cores; MotAdapt's preset adaptation "
+        f"(lite: 50 steps)  ",
         f"Load average (1/5/15 min): before {before}, after {load}",
         "",
-        "| session | adaptation [s] | segmented | dropped | frames/s | latency median [ms] "
+        "| threads | session | adaptation [s] | segmented | dropped | frames/s "
+        "| latency median [ms] "
         "| latency p95 [ms] |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
-    for pace, s in rows:
+    for n, pace, s in rows:
         med, p95 = s.latency_ms(0.5), s.latency_ms(0.95)
         lines.append(
-            f"| {'paced 15 fps (camera)' if pace else 'unpaced (--no-pace)'} | "
+            f"| {n} | {'paced 15 fps (camera)' if pace else 'unpaced (--no-pace)'} | "
             f"{s.teach_s:.2f} | {s.segmented} | {s.dropped} | "
             f"{s.fps:.1f} | {med or 0:.0f} | {p95 or 0:.0f} |")
     lines += ["", "Targets: >= 15 frames/s once adapted; adaptation <= 5 s."]
