@@ -83,6 +83,7 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
     masks), adapting in the background while frames are shown, then segment each frame
     as it arrives. Ctrl-C stops cleanly (exit 0): the recording and the .rrd are closed.
     A summary (frames read, shown, dropped; latency; adaptation time) ends on stderr."""
+    from ivos_bench.annotations.schema import category_of
     from ivos_bench.errors import IvosError
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config, parse_param_args
@@ -119,6 +120,12 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
         except Exception as exc:
             raise IvosError(f"segmenter {name}: cannot be built: {type(exc).__name__}: "
                             f"{exc}") from exc
+        stream = None
+        if modes:
+            from ivos_bench.live.rerun_log import LiveStream
+
+            stream = stack.enter_context(LiveStream(modes[0], connect or
+                                                    (str(save) if save else None)))
         recorder = None
         if record is not None:
             from ivos_bench.live.record import SessionRecorder
@@ -128,17 +135,11 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
                                        transformation=transformation,
                                        illumination=illumination, fps=source.fps, width=w,
                                        height=h, force=force)
-        stream = None
-        if modes:
-            from ivos_bench.live.rerun_log import LiveStream
-
-            stream = stack.enter_context(LiveStream(modes[0], connect or
-                                                    (str(save) if save else None)))
         capture = Capture(source, queue_size, pace=not no_pace, max_frames=max_frames,
                           duration_s=duration)
         session = LiveSession(seg, capture, plan, sequence_id=f"live/{instance}", name=name,
-                              instance=instance, category=recorder.category if recorder
-                              else category, seed=seed, wait_for_teach=no_pace,
+                              instance=instance, category=category or category_of(instance),
+                              seed=seed, wait_for_teach=no_pace,
                               viewer=stream.log if stream else None, recorder=recorder)
         click.echo(f"live: {name} on {source.name} ({source.size[0]}x{source.size[1]}, "
                    f"{source.fps:g} frames/s); Ctrl-C stops", err=True)
