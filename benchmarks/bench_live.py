@@ -25,14 +25,14 @@ from ivos_bench.live.loop import LiveStats  # noqa: E402
 
 
 def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool,
-             max_frames: int) -> LiveStats:
+             max_frames: int, steps: int) -> LiveStats:
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config
     from ivos_bench.live.loop import LiveSession, TeachPlan
     from ivos_bench.live.source import Capture, open_source
 
     cls = resolve("motadapt-discrete").cls
-    seg = cls(build_config(cls.Config, {"threads": threads}, cls.name))
+    seg = cls(build_config(cls.Config, {"threads": threads, "steps": steps}, cls.name))
     source = open_source(str(clip_path))
     capture = Capture(source, 2, pace=pace, max_frames=max_frames)
     return LiveSession(seg, capture, TeachPlan(frames=teach_frames),
@@ -48,7 +48,10 @@ def main() -> None:
     ap.add_argument("--paced-seconds", type=float, default=40.0,
                     help="length of the paced session, s (adaptation included)")
     ap.add_argument("--teach-frames", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=0,
+                    help="MotAdapt adaptation steps (0 = the preset's: lite 50)")
     ap.add_argument("--write", default="")
+    ap.add_argument("--append", action="store_true", help="append to --write's file")
     args = ap.parse_args()
 
     import torch
@@ -65,16 +68,17 @@ def main() -> None:
             torch.set_num_threads(n)
             for pace in (False, True):
                 s = _session(clip.path, n, args.teach_frames, pace,
-                             paced_frames if pace else args.frames)
+                             paced_frames if pace else args.frames, args.steps)
                 rows.append((n, pace, s))
     load = " ".join(f"{v:.2f}" for v in os.getloadavg())
     cmd = (f"ivos-bench live --segmenter motadapt-discrete --source clip.avi (320x240, "
            f"15 fps) --teach-frames {args.teach_frames} --param threads=T "
+           + (f"--param steps={args.steps} " if args.steps else "") +
            f"(--no-pace --max-frames {args.frames} | --max-frames {paced_frames})")
     lines = [
         f"Command: `{cmd}` (in process, no viewer, no recording)  ",
-        f"CPU: {cpu_model()}, {os.cpu_count()} cores; MotAdapt's preset adaptation "
-        f"(lite: 50 steps)  ",
+        f"CPU: {cpu_model()}, {os.cpu_count()} cores; MotAdapt adaptation: "
+        + (f"{args.steps} steps" if args.steps else "the preset's (lite: 50 steps)") + "  ",
         f"Load average (1/5/15 min): before {before}, after {load}",
         "",
         "| threads | session | adaptation [s] | segmented | dropped | frames/s "
@@ -92,7 +96,11 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if args.write:
-        Path(args.write).write_text("# Live teaching (benchmarks/bench_live.py)\n\n" + text + "\n")
+        out = Path(args.write)
+        if args.append and out.exists():
+            out.write_text(out.read_text() + "\n" + text + "\n")
+        else:
+            out.write_text("# Live teaching (benchmarks/bench_live.py)\n\n" + text + "\n")
 
 
 if __name__ == "__main__":

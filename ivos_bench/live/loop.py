@@ -138,6 +138,9 @@ class _Teacher:
     def done(self) -> bool:
         return not self._thread.is_alive()
 
+    def join(self) -> None:
+        self._thread.join()
+
     def finish(self, name: str) -> float:
         self._thread.join()
         if self.error is not None:
@@ -171,6 +174,7 @@ class LiveSession:
     recorder: Recorder | None = None
     stop: threading.Event = field(default_factory=threading.Event)
     stats: LiveStats = field(default_factory=LiveStats)
+    _teacher: _Teacher | None = field(default=None, init=False, repr=False)
 
     def _frames(self) -> Iterator[Frame]:
         """Captured frames until the source ends or ``stop`` is set (no busy wait)."""
@@ -198,6 +202,8 @@ class LiveSession:
                 self._run(work)
             finally:
                 self.capture.stop()
+                if self._teacher is not None:  # an error while adapting: still joined
+                    self._teacher.join()
                 c = self.capture.stats
                 self.stats.read, self.stats.dropped = c.read, c.dropped
                 self.stats.max_queued = c.max_queued
@@ -211,7 +217,8 @@ class LiveSession:
                          work_dir=work)
         if self.viewer is not None:
             self.viewer.event(taught[-1].index, f"adapting on {len(taught)} frames")
-        return _Teacher(self.seg, [f.rgb for f in taught], info)
+        self._teacher = _Teacher(self.seg, [f.rgb for f in taught], info)
+        return self._teacher
 
     def _end_teach(self, teacher: _Teacher, taught: list[Frame], at: int) -> None:
         self.stats.teach_s = teacher.finish(self.name)
