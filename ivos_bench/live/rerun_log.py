@@ -150,8 +150,14 @@ class LiveStream(contextlib.AbstractContextManager["LiveStream"]):
         self.log = LiveLog(self.rec)
 
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        failure: Exception | None = None
         try:
             self.rec.flush()
+        except Exception as err:  # e.g. a --connect URL nobody listens on
+            failure = err
         finally:
             self.rec.disconnect()
             self._stack.__exit__(exc_type, exc, tb)
+        if failure is not None and exc_type is None:
+            raise IvosError(f"the rerun stream failed: {failure}",
+                            file=self.target or self.mode) from failure
