@@ -34,6 +34,13 @@ def _sigint_sets(stop: threading.Event) -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
+def hri_teach_frames() -> int:
+    """The number of teaching frames of the ``hri`` protocol (its rules file)."""
+    from ivos_bench.index.protocols import load_protocols
+
+    return int(load_protocols()["hri"]["teach"].get("num_frames", 2))
+
+
 @click.command("live")
 @click.option("--segmenter", "spec", required=True, metavar="SPEC",
               help="Entry-point name (see `ivos-bench segmenters`), module:Class, or "
@@ -41,9 +48,9 @@ def _sigint_sets(stop: threading.Event) -> Iterator[None]:
 @click.option("--source", "src", required=True, metavar="SRC",
               help="A video file, a folder of frames (natural name order) or a camera index.")
 @click.option("--teach-seconds", type=float, default=None, metavar="S",
-              help="Teach on the first S seconds of the stream [default: 1].")
+              help="Teach on the frames of the first S seconds of the stream.")
 @click.option("--teach-frames", type=click.IntRange(min=1), default=None, metavar="N",
-              help="Teach on the first N frames instead.")
+              help="Teach on the first N frames [default: the hri protocol's count, 2].")
 @click.option("--instance", default="object1", show_default=True,
               help="The taught object (an instance name: category and digits).")
 @click.option("--category", default=None, help="Its category [default: the instance without "
@@ -95,8 +102,10 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
         raise IvosError("give at most one of --spawn, --connect and --save")
     if teach_seconds is not None and teach_frames is not None:
         raise IvosError("give --teach-seconds or --teach-frames, not both")
-    plan = TeachPlan(frames=teach_frames) if teach_frames is not None else TeachPlan(
-        seconds=1.0 if teach_seconds is None else teach_seconds)
+    if teach_seconds is not None:
+        plan = TeachPlan(seconds=teach_seconds)
+    else:
+        plan = TeachPlan(frames=hri_teach_frames() if teach_frames is None else teach_frames)
     if duration is not None and not duration > 0:
         raise IvosError(f"--duration must be positive, got {duration}")
     if fps is not None and not fps > 0:

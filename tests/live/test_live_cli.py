@@ -100,6 +100,19 @@ def test_pseudo_labels_are_not_logged_when_the_segmenter_makes_none(
     assert "/live/pseudo_labels" not in rows
 
 
+def test_without_teach_options_the_hri_protocols_count_teaches(
+        clip: Clip, capsys: pytest.CaptureFixture[str]) -> None:
+    """No --teach-frames / --teach-seconds: the first frames the hri protocol teaches on
+    (its rules file says 2), not a span of stream time that grows with the frame rate."""
+    from ivos_bench.index.protocols import load_protocols
+
+    want = int(load_protocols()["hri"]["teach"]["num_frames"])
+    code, _, err = run_main(["live", "--segmenter", f"{PLUGINS}:Bright", "--source",
+                             str(clip.path), "--no-pace", "--max-frames", "12"], capsys)
+    assert code == 0, err
+    assert want == 2 and _summary(err)["teaching"] == want
+
+
 def test_teach_gets_the_first_seconds_as_the_hri_protocol_does(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A folder source in natural name order: --teach-seconds 0.5 at --fps 10 teaches on
