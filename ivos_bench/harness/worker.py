@@ -338,9 +338,10 @@ def _pseudo_label_files(seg: Segmenter, idx: Any, folder: str, teach_seq: str,
     names = frame_names(idx, teach_seq)
     allowed = (rf.PSEUDO_NEGATIVE_VALUE, rf.PSEUDO_POSITIVE_VALUE, rf.PSEUDO_IGNORED_VALUE)
     files = []
+    row = idx.sequences(sequence=teach_seq).iloc[0]  # the frame size, without decoding one
+    height, width = int(row["height"]), int(row["width"])
     for i, pl in zip(teach_frames, labels, strict=True):
         arr = np.asarray(pl)
-        height, width = (int(v) for v in idx.image(teach_seq, i).shape[:2])
         if arr.shape != (height, width) or arr.dtype != np.uint8:
             raise OutputError(f"pseudo-label of teaching frame {i} is {arr.dtype} {arr.shape}, "
                               f"expected uint8 {(height, width)}")
