@@ -171,6 +171,20 @@ class ShortVideo(Segmenter):
             yield np.ones(f.shape[:2], bool)
 
 
+class TransposedPseudo(Segmenter):
+    """Valid pseudo-label values, but each map is (W, H) instead of the frame's (H, W)."""
+
+    def teach(self, frames, masks=None, info=None):  # type: ignore[no-untyped-def]
+        self.shape = frames[0].shape[1::-1]
+        self.n = len(frames)
+
+    def pseudo_labels(self) -> list[np.ndarray]:
+        return [np.ones(self.shape, np.uint8) for _ in range(self.n)]
+
+    def segment(self, frame: np.ndarray) -> np.ndarray:
+        return np.zeros(frame.shape[:2], bool)
+
+
 class BadPseudo(Segmenter):
     """Pseudo-labels with a value outside {0, 1, 255}."""
 

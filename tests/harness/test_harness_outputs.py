@@ -69,6 +69,8 @@ def test_bad_output_is_a_recorded_failure_naming_sequence_and_frame(
     ("ShortVideo", {}, "segment_video yielded 5 results for 6 frames"),
     ("BadPseudo", {"save_pseudo_labels": True},
      "pseudo-label of teaching frame 0 has values other than 0, 1 and 255"),
+    ("TransposedPseudo", {"save_pseudo_labels": True},
+     "pseudo-label of teaching frame 0 is uint8 ("),
 ])
 def test_video_and_pseudo_label_contract_violations_fail_the_unit(
         release_index: Path, tmp_path: Path, name: str, options: dict[str, bool],
