@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -90,3 +91,15 @@ def copy_to_memory(folder: Path, uri: str) -> None:
         if p.is_file():
             fs.pipe_file(f"{base}/{p.relative_to(folder).as_posix()}", p.read_bytes())
 
+
+
+def upload_world(s3: Any, world: World, stem: str, **extra: Path) -> str:
+    """A new bucket holding ``world/`` (the dataset), each of ``extra`` (name -> local
+    folder, e.g. ``results=world.results``) under its name, and ``world.index`` built from
+    the bucket; ``s3://<bucket>``."""
+    bucket = f"s3://{s3.bucket(stem)}"
+    s3.upload(world.root, f"{bucket}/world")
+    for name, folder in extra.items():
+        s3.upload(folder, f"{bucket}/{name}")
+    build_index(f"{bucket}/world", f"{bucket}/world.index", progress=False)
+    return bucket

@@ -4,22 +4,14 @@ server), with the endpoint given only on the command line; path-or-URI arguments
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from cli_main import run_main
 from s3_server import S3Server
 
-from ivos_bench import storage
 from ivos_bench.index.build import build_index
 from ivos_bench.synth import generate
-
-
-@pytest.fixture(autouse=True)
-def _storage_reset() -> Iterator[None]:
-    yield
-    storage.configure({})
 
 
 @pytest.fixture(scope="module")

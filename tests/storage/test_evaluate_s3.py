@@ -5,14 +5,13 @@ bytes as on local disk, and one-line errors naming the URI."""
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from cli_main import run_main
 from s3_server import S3Server
-from storage_worlds import World, copy_to_memory, make_world, store_tree, tree
+from storage_worlds import World, copy_to_memory, make_world, store_tree, tree, upload_world
 
 from ivos_bench import storage
 from ivos_bench.evaluate import evaluate_results
@@ -30,17 +29,7 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> World:
 def s3_world(s3: S3Server, world: World) -> str:
     """``s3://bucket`` holding ``world/`` (the dataset), ``results/`` and
     ``world.index`` built from the bucket by ``ivos-bench index``."""
-    bucket = f"s3://{s3.bucket('eval')}"
-    s3.upload(world.root, f"{bucket}/world")
-    s3.upload(world.results, f"{bucket}/results")
-    build_index(f"{bucket}/world", f"{bucket}/world.index", progress=False)
-    return bucket
-
-
-@pytest.fixture(autouse=True)
-def _storage_reset() -> Iterator[None]:
-    yield
-    storage.configure({})  # a CLI call's --storage-option must not leak into other tests
+    return upload_world(s3, world, "eval", results=world.results)
 
 
 def _summary(path_json: dict[str, object]) -> dict[str, object]:

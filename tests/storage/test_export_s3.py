@@ -4,13 +4,12 @@ the local index; a missing frame object is a one-line error naming it."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from cli_main import run_main
 from s3_server import S3Server
-from storage_worlds import World, copy_to_memory, make_world, store_tree, tree
+from storage_worlds import World, copy_to_memory, make_world, store_tree, tree, upload_world
 
 from ivos_bench import open_index, storage
 from ivos_bench.index.build import build_index
@@ -24,16 +23,7 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> World:
 
 @pytest.fixture(scope="module")
 def s3_world(s3: S3Server, world: World) -> str:
-    bucket = f"s3://{s3.bucket('export')}"
-    s3.upload(world.root, f"{bucket}/world")
-    build_index(f"{bucket}/world", f"{bucket}/world.index", progress=False)
-    return bucket
-
-
-@pytest.fixture(autouse=True)
-def _storage_reset() -> Iterator[None]:
-    yield
-    storage.configure({})
+    return upload_world(s3, world, "export")
 
 
 @pytest.mark.parametrize("to", ["davis", "coco", "youtube-vis"])

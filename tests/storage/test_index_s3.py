@@ -18,7 +18,6 @@ from ivos_bench import open_index
 from ivos_bench.index.build import build_index
 from ivos_bench.index.schema import TABLES
 from ivos_bench.layouts.validate import validate_path
-from ivos_bench.storage import configure
 from ivos_bench.synth import generate
 
 LAYOUTS = ("raw", "release", "davis", "fbms")
@@ -34,11 +33,6 @@ def worlds(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[Path, Pa
         build_index(base / layout, base / f"{layout}.index")
         out[layout] = (base / layout, base / f"{layout}.index")
     return out
-
-
-@pytest.fixture(autouse=True)
-def _no_options() -> None:
-    configure({}, cache_dir="")
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

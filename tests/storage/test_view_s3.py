@@ -5,16 +5,12 @@ as the one made from the local folders."""
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from cli_main import run_main
 from s3_server import S3Server
-from storage_worlds import World, make_world
-
-from ivos_bench import storage
-from ivos_bench.index.build import build_index
+from storage_worlds import World, make_world, upload_world
 
 pytest.importorskip("rerun")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "viz"))  # its .rrd reader
@@ -32,17 +28,7 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> World:
 @pytest.fixture(scope="module")
 def s3_world(s3: S3Server, world: World) -> str:
     assert world.run is not None
-    bucket = f"s3://{s3.bucket('view')}"
-    s3.upload(world.root, f"{bucket}/world")
-    s3.upload(world.run, f"{bucket}/run")
-    build_index(f"{bucket}/world", f"{bucket}/world.index", progress=False)
-    return bucket
-
-
-@pytest.fixture(autouse=True)
-def _storage_reset() -> Iterator[None]:
-    yield
-    storage.configure({})
+    return upload_world(s3, world, "view", run=world.run)
 
 
 def _rows(path: Path) -> dict[str, dict[str, object]]:
