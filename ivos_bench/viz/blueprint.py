@@ -47,6 +47,17 @@ class Paths:
     def prediction(self, run: str) -> str:
         return f"{self.run(run)}/prediction"
 
+    def prediction_outline(self, run: str) -> str:
+        return f"{self.run(run)}/prediction_outline"
+
+    def errors(self, run: str) -> str:
+        """The run's errors against the ground truth (correct / false positive / negative)."""
+        return f"{self.run(run)}/errors"
+
+    @property
+    def legend(self) -> str:
+        return f"{self.root}/legend"
+
     def probability(self, run: str, label: str) -> str:
         return _join(self.run(run), "probability", label)
 
@@ -77,6 +88,7 @@ class RunLayout:
 
     name: str
     prediction: bool = False
+    errors: bool = False
     probabilities: list[str] = field(default_factory=list)  # object labels
     pseudo_labels: bool = False
     soft_pseudo_labels: bool = False
@@ -91,6 +103,7 @@ class SequenceLayout:
     ground_truth: bool = False
     polygons: bool = False
     robot: bool = False
+    legend: bool = False
     runs: list[RunLayout] = field(default_factory=list)
 
     @property
@@ -111,7 +124,10 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
                     *([p.polygons] if layout.polygons else []))]
     for r in layout.runs:
         if r.prediction:
-            images.append(_image_view(f"{r.name}: prediction", p, p.prediction(r.name)))
+            images.append(_image_view(f"{r.name}: prediction", p, p.prediction(r.name),
+                                      p.prediction_outline(r.name)))
+        if r.errors:
+            images.append(_image_view(f"{r.name}: errors", p, p.errors(r.name)))
         for label in r.probabilities:
             images.append(rrb.Spatial2DView(name=f"{r.name}: probability {label}", origin=p.root,
                                             contents=[p.probability(r.name, label)]))
@@ -121,7 +137,12 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
         if r.soft_pseudo_labels:
             images.append(rrb.Spatial2DView(name=f"{r.name}: soft pseudo-labels", origin=p.root,
                                             contents=[f"{p.soft_pseudo_labels(r.name)}/**"]))
-    rows: list[rrb.Container | rrb.View] = [rrb.Horizontal(*images)]
+    if layout.legend:
+        images.append(rrb.Spatial2DView(name="legend", origin=p.legend, contents=[p.legend]))
+    # More than three views read better as a grid than as one thin row.
+    top: rrb.Container = (rrb.Horizontal(*images) if len(images) <= 3
+                          else rrb.Grid(*images, grid_columns=(len(images) + 1) // 2))
+    rows: list[rrb.Container | rrb.View] = [top]
     if any(r.scores for r in layout.runs):
         rows.append(rrb.Horizontal(*[
             rrb.TimeSeriesView(name=metric, origin=p.score(metric))
@@ -147,4 +168,8 @@ def make_blueprint(layouts: list[SequenceLayout]) -> rrb.Blueprint:
         root = views[0]
     else:
         root = rrb.Tabs(*views, active_tab=0)
-    return rrb.Blueprint(root, rrb.TimePanel(timeline="frame"), collapse_panels=False)
+    # The views get the window: the blueprint and selection panels start hidden and the
+    # time panel collapsed to its play bar (each reopens from the viewer's top bar).
+    return rrb.Blueprint(root, rrb.BlueprintPanel(state="hidden"),
+                         rrb.SelectionPanel(state="hidden"),
+                         rrb.TimePanel(timeline="frame", state="collapsed"))

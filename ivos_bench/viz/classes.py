@@ -13,6 +13,7 @@ id             meaning
 2, 3           pseudo-label negative, positive
 4              foreground of a prediction that names no object (0/255 masks)
 10, 11, 12     roles ``object``, ``human``, ``distractor``
+13, 14, 15     a run's errors against the ground truth: correct, false positive, false negative
 20 + n         unnamed object with label value n (1..79; DAVIS objects), DAVIS palette colour
 100 + k        category k of :data:`CATEGORIES` (1-based: apple 101 ... yogurt 112)
 200..999       any other category: ``200 + crc32(name) % 800``
@@ -22,7 +23,10 @@ id             meaning
 
 Hashed ids can collide (two unknown names, same id); the label then shows the first name
 registered in the annotation context. Colours: a fixed hue per known category (instances
-of a category share its hue and differ in lightness), hashed hues for other names.
+of a category share its hue and differ in lightness), hashed hues for other names. Within
+one sequence an instance that is only a distractor there is drawn greyed out and labelled
+``<name> (distractor)`` (its id is unchanged), so the taught or manipulated object stands
+out from humans (violet) and distractors (grey-blue).
 """
 
 from __future__ import annotations
@@ -43,6 +47,12 @@ PSEUDO_NEGATIVE = 2
 PSEUDO_POSITIVE = 3
 FOREGROUND = 4
 ROLE_IDS: dict[str, int] = {"object": 10, "human": 11, "distractor": 12}
+CORRECT = 13
+FALSE_POSITIVE = 14
+FALSE_NEGATIVE = 15
+#: Grey-blue that distractors are blended towards, and how much of their own colour stays.
+_DISTRACTOR_GREY = (120, 132, 150)
+_DISTRACTOR_KEEP = 0.3
 
 _FIXED: dict[int, tuple[str, tuple[int, int, int]]] = {
     BACKGROUND: ("background", (0, 0, 0)),
@@ -51,8 +61,11 @@ _FIXED: dict[int, tuple[str, tuple[int, int, int]]] = {
     PSEUDO_POSITIVE: ("pseudo-label positive", (40, 200, 60)),
     FOREGROUND: ("foreground", (255, 200, 0)),
     ROLE_IDS["object"]: ("object", (255, 140, 0)),
-    ROLE_IDS["human"]: ("human", (230, 180, 150)),
-    ROLE_IDS["distractor"]: ("distractor", (90, 120, 255)),
+    ROLE_IDS["human"]: ("human", (190, 80, 255)),
+    ROLE_IDS["distractor"]: ("distractor", _DISTRACTOR_GREY),
+    CORRECT: ("correct", (40, 210, 80)),
+    FALSE_POSITIVE: ("false positive", (255, 40, 40)),
+    FALSE_NEGATIVE: ("false negative", (40, 130, 255)),
 }
 
 _ANON_BASE, _ANON_MAX = 20, 79
@@ -150,10 +163,18 @@ def instance_color(instance: str) -> tuple[int, int, int]:
     category, number = _split_instance(instance)
     if category in CATEGORIES and number is not None:
         h = CATEGORIES.index(category) / len(CATEGORIES)
-        # Seven visibly different saturation/value steps within one hue.
+        # Seven visibly different saturation/value steps within one hue, all vivid enough
+        # to read over a frame.
         step = number % 7
-        return _hsv(h + 0.015 * step, 1.0 - 0.08 * step, 0.55 + 0.07 * step)
-    return _hsv((_crc(instance) % 360) / 360.0, 0.8, 0.85)
+        return _hsv(h + 0.015 * step, 1.0 - 0.07 * step, 0.78 + 0.035 * step)
+    return _hsv((_crc(instance) % 360) / 360.0, 0.8, 0.9)
+
+
+def distractor_color(color: tuple[int, int, int]) -> tuple[int, int, int]:
+    """A colour greyed out for a distractor: mostly grey-blue, a trace of its own hue."""
+    return (round(_DISTRACTOR_KEEP * color[0] + (1 - _DISTRACTOR_KEEP) * _DISTRACTOR_GREY[0]),
+            round(_DISTRACTOR_KEEP * color[1] + (1 - _DISTRACTOR_KEEP) * _DISTRACTOR_GREY[1]),
+            round(_DISTRACTOR_KEEP * color[2] + (1 - _DISTRACTOR_KEEP) * _DISTRACTOR_GREY[2]))
 
 
 def fixed_classes() -> list[ClassInfo]:
@@ -164,15 +185,26 @@ def fixed_classes() -> list[ClassInfo]:
                     for n in range(1, _ANON_MAX + 1)]
 
 
+def _entry(cid: int, name: str, color: tuple[int, int, int], distractor: bool) -> ClassInfo:
+    if distractor:
+        return ClassInfo(cid, f"{name} (distractor)", distractor_color(color))
+    return ClassInfo(cid, name, color)
+
+
 def class_table(instances: list[str] | tuple[str, ...] = (),
-                categories: list[str] | tuple[str, ...] = ()) -> list[ClassInfo]:
+                categories: list[str] | tuple[str, ...] = (),
+                distractors: set[str] | frozenset[str] = frozenset()) -> list[ClassInfo]:
     """The annotation context for the given names: the fixed entries, every known category,
-    and the given categories and instances; sorted by id, first name wins on a collision."""
+    and the given categories and instances; sorted by id, first name wins on a collision.
+    Names in ``distractors`` (instances or categories that are only distractors in the
+    sequence) are greyed out and labelled ``<name> (distractor)``."""
     table: dict[int, ClassInfo] = {c.id: c for c in fixed_classes()}
     for category in (*CATEGORIES, *sorted(set(categories))):
         cid = category_class_id(category)
-        table.setdefault(cid, ClassInfo(cid, category, category_color(category)))
+        table.setdefault(cid, _entry(cid, category, category_color(category),
+                                     category in distractors))
     for instance in sorted(set(instances)):
         cid = instance_class_id(instance)
-        table.setdefault(cid, ClassInfo(cid, instance, instance_color(instance)))
+        table.setdefault(cid, _entry(cid, instance, instance_color(instance),
+                                     instance in distractors))
     return [table[k] for k in sorted(table)]

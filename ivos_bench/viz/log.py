@@ -130,6 +130,13 @@ def _send_batched(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeli
     return sent
 
 
+def log_gap_clears(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeline,
+                   frames: Sequence[int] | np.ndarray) -> None:
+    """Clear ``entity`` on the first frame after each stretch of ``frames`` (so a layer
+    logged on some frames only shows nothing on the others)."""
+    _clear_gaps(rec, entity, timeline, np.asarray(frames, dtype=np.int64))
+
+
 def _clear_gaps(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeline,
                 frames: np.ndarray) -> None:
     gaps = timeline.gaps_after(frames)

@@ -8,7 +8,7 @@ so any object with those methods works (tests use a small in-memory one).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,12 +27,15 @@ from ivos_bench.run_folder import (
 )
 from ivos_bench.storage import AnyPath, StorePath
 from ivos_bench.viz import classes as C
+from ivos_bench.viz import overlays
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
     DEFAULT_BATCH,
     SequenceTimeline,
     log_annotation_context,
+    log_gap_clears,
     log_images,
+    log_polygons,
     log_probabilities,
     log_segmentations,
 )
@@ -88,25 +91,46 @@ def _timeline(frames: pd.DataFrame, fps: float | None) -> SequenceTimeline:
 
 
 class ObjectClasses:
-    """Per-sequence object ids (label-map values) -> stable class ids."""
+    """Per-sequence object ids (label-map values) -> stable class ids, and each object's
+    role there (the legend lists the taught/manipulated objects first)."""
 
     def __init__(self, objects: pd.DataFrame) -> None:
         self.class_of: dict[int, int] = {}
         self.label_of: dict[int, str] = {}
+        self.role_of: dict[int, str] = {}
         self.instances: list[str] = []
         self.categories: list[str] = []
+        names_by_role: dict[str, set[str]] = {}
         for row in objects.to_dict("records"):
             oid = int(row["object_id"])
             inst = row.get("instance")
             cat = row.get("category")
+            role = row.get("role")
             inst = inst if isinstance(inst, str) and inst else None
             cat = cat if isinstance(cat, str) and cat else None
-            self.class_of[oid] = C.object_class_id(inst, cat, row.get("role"), oid)
+            self.class_of[oid] = C.object_class_id(inst, cat, role, oid)
             self.label_of[oid] = object_label(oid, inst)
+            self.role_of[oid] = role if isinstance(role, str) and role else "object"
             if inst:
                 self.instances.append(inst)
             if cat:
                 self.categories.append(cat)
+            name = inst or cat
+            if name:
+                names_by_role.setdefault(self.role_of[oid], set()).add(name)
+        #: Names that are only distractors here (greyed out in the annotation context).
+        self.distractors = frozenset(names_by_role.get("distractor", set())
+                                     - names_by_role.get("object", set()))
+
+    def class_table(self) -> list[C.ClassInfo]:
+        """The annotation context of the sequence (:func:`classes.class_table`)."""
+        return C.class_table(self.instances, self.categories, self.distractors)
+
+    def legend_class_ids(self) -> list[int]:
+        """Class ids of the objects, taught/manipulated ones first, then humans, the rest."""
+        order = {"object": 0, "human": 1}
+        oids = sorted(self.class_of, key=lambda o: (order.get(self.role_of[o], 2), o))
+        return [self.class_of[o] for o in oids]
 
     def lut(self, *, void_value: int | None, single_255: bool = False) -> np.ndarray:
         """A uint16 look-up table over uint8 label values. Unknown ids -> FOREGROUND;
@@ -171,22 +195,71 @@ def _pseudo_map(values: np.ndarray, path: AnyPath) -> np.ndarray | None:
     return _apply_lut(lut, values, str(path))
 
 
+GroundTruthOf = Callable[[int], "np.ndarray | None"]
+
+
+def _run_targets(run: Run, sequence_id: str, objects: ObjectClasses) -> list[int]:
+    """The objects a run is judged on in a sequence: those its scores name, else the
+    sequence's role ``object`` objects."""
+    scores = run.sequence_scores(sequence_id)
+    if not scores.empty:
+        return sorted({int(o) for o in scores["object_id"]})
+    return sorted(o for o, r in objects.role_of.items() if r == "object")
+
+
+def _log_predictions(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run: Run,
+                     frames: list[int], files: list[AnyPath], objects: ObjectClasses,
+                     targets: list[int], gt_of: GroundTruthOf, batch: int) -> bool:
+    """Log a run's predictions (fill + outline) and, on annotated frames, its errors
+    against the ground truth; returns whether errors were logged."""
+    # A 0/255 mask (DAVIS results of one object) means that object; else values are ids.
+    lut_ids = objects.lut(void_value=None)
+    lut_single = objects.lut(void_value=None, single_255=True)
+    only = list(objects.class_of)
+    entity, outline, errors = (p.prediction(run.name), p.prediction_outline(run.name),
+                               p.errors(run.name))
+    labels = {cid: objects.label_of[oid] for oid, cid in objects.class_of.items()}
+    error_frames: list[int] = []
+    for start in range(0, len(frames), batch):
+        chunk_frames = frames[start:start + batch]
+        maps, polys, errs, err_frames = [], [], [], []
+        for f, path in zip(chunk_frames, files[start:start + batch], strict=True):
+            v = read_label_png(path)
+            single = v.dtype == np.uint8 and not np.any((v != 0) & (v != 255))
+            mapped = _apply_lut(lut_single if single else lut_ids, v, str(path))
+            maps.append(mapped)
+            polys.append(overlays.outline_polygons(mapped, labels))
+            gt = gt_of(f)
+            if gt is not None and gt.shape == v.shape:
+                ids = np.where(v == 255, only[0], v) if single and len(only) == 1 else v
+                errs.append(overlays.error_map(gt, ids, targets))
+                err_frames.append(f)
+        log_segmentations(rec, entity, timeline, chunk_frames, maps, batch=batch,
+                          clear_gaps=False)
+        log_polygons(rec, outline, timeline, chunk_frames, polys, clear_gaps=False)
+        if errs:
+            log_segmentations(rec, errors, timeline, err_frames, errs, batch=batch,
+                              clear_gaps=False)
+            error_frames += err_frames
+    log_gap_clears(rec, entity, timeline, frames)
+    log_gap_clears(rec, outline, timeline, frames)
+    overlays.log_segmentation_style(rec, entity, "prediction")
+    overlays.log_outline_style(rec, outline)
+    if error_frames:
+        log_gap_clears(rec, errors, timeline, error_frames)
+        overlays.log_segmentation_style(rec, errors, "errors")
+        log_annotation_context(rec, errors, overlays.error_classes())
+    return bool(error_frames)
+
+
 def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run: Run,
              sequence_id: str, frame_of: dict[str, int], objects: ObjectClasses,
-             batch: int) -> RunLayout | None:
+             gt_of: GroundTruthOf, batch: int) -> RunLayout | None:
     layout = RunLayout(run.name)
     pred_frames, pred_files = _by_name(run.prediction_files(sequence_id), frame_of, sequence_id)
     if pred_frames:
-        # A 0/255 mask (DAVIS results of one object) means that object; else values are ids.
-        lut_ids = objects.lut(void_value=None)
-        lut_single = objects.lut(void_value=None, single_255=True)
-
-        def preds() -> Iterator[np.ndarray]:
-            for f in pred_files:
-                v = read_label_png(f)
-                single = v.dtype == np.uint8 and not np.any((v != 0) & (v != 255))
-                yield _apply_lut(lut_single if single else lut_ids, v, str(f))
-        log_segmentations(rec, p.prediction(run.name), timeline, pred_frames, preds(), batch=batch)
+        layout.errors = _log_predictions(rec, p, timeline, run, pred_frames, pred_files, objects,
+                                         _run_targets(run, sequence_id, objects), gt_of, batch)
         layout.prediction = True
     for oid, files in run.probability_files(sequence_id).items():
         frames, pfiles = _by_name(files, frame_of, sequence_id)
@@ -211,8 +284,10 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
                                                            else values))
         unit = rr.escape_entity_path_part(pset.unit_id.replace("/", ":"))
         if hard:
-            log_segmentations(rec, f"{p.pseudo_labels(run.name)}/{unit}", timeline,
-                              [f for f, _ in hard], [m for _, m in hard], batch=batch)
+            entity = f"{p.pseudo_labels(run.name)}/{unit}"
+            log_segmentations(rec, entity, timeline, [f for f, _ in hard], [m for _, m in hard],
+                              batch=batch)
+            overlays.log_segmentation_style(rec, entity, "pseudo_labels")
             layout.pseudo_labels = True
         if soft:
             log_probabilities(rec, f"{p.soft_pseudo_labels(run.name)}/{unit}", timeline,
@@ -258,7 +333,8 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     objects = ObjectClasses(idx.objects(sequence=sequence_id))
     p = paths(sequence_id)
     layout = SequenceLayout(sequence_id)
-    log_annotation_context(rec, p.root, C.class_table(objects.instances, objects.categories))
+    table = objects.class_table()
+    log_annotation_context(rec, p.root, table)
     root = idx.root if isinstance(idx.root, StorePath) else Path(idx.root)
     bar = progress_bar(total=len(frames), desc=sequence_id, unit="frame", leave=False)
 
@@ -273,14 +349,23 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
         bar.close()
     annotated = frames[frames["annotated"].astype(bool)] if "annotated" in frames.columns \
         else frames.iloc[0:0]
+    gt_frames = set(annotated["frame_index"].astype(int))
+
+    def gt_of(f: int) -> np.ndarray | None:
+        return idx.mask(sequence_id, int(f)) if f in gt_frames else None
+    void_seen = False
     if len(annotated):
         lut = objects.lut(void_value=255)
-        gt_frames = annotated["frame_index"].to_numpy(np.int64)
+        frame_list = annotated["frame_index"].to_numpy(np.int64)
 
         def gts() -> Iterator[np.ndarray]:
-            for f in gt_frames:
-                yield _apply_lut(lut, idx.mask(sequence_id, int(f)), f"{sequence_id} frame {f}")
-        log_segmentations(rec, p.ground_truth, timeline, gt_frames, gts(), batch=batch)
+            nonlocal void_seen
+            for f in frame_list:
+                labels = idx.mask(sequence_id, int(f))
+                void_seen = void_seen or bool(np.any(np.asarray(labels) == 255))
+                yield _apply_lut(lut, labels, f"{sequence_id} frame {f}")
+        log_segmentations(rec, p.ground_truth, timeline, frame_list, gts(), batch=batch)
+        overlays.log_segmentation_style(rec, p.ground_truth, "ground_truth")
         layout.ground_truth = True
     if polygons:
         layout.polygons = log_region_table(rec, p, timeline, idx.regions(sequence=sequence_id)) > 0
@@ -289,9 +374,17 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     for r in runs:
         run = r if isinstance(r, Run) else load_run(r)
         check_run_matches(idx, run)
-        run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, batch)
+        run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, gt_of,
+                              batch)
         if run_layout is not None:
             layout.runs.append(run_layout)
+    if layout.ground_truth or layout.runs:
+        overlays.log_legend(rec, p.legend, overlays.legend_rows(
+            table, objects.legend_class_ids(),
+            predictions=any(r.prediction for r in layout.runs),
+            errors=any(r.errors for r in layout.runs),
+            pseudo_labels=any(r.pseudo_labels for r in layout.runs), void=void_seen))
+        layout.legend = True
     return layout
 
 

@@ -17,6 +17,7 @@ from ivos_bench.errors import IvosError
 from ivos_bench.viz import classes as C
 from ivos_bench.viz import default_rrd_name, load_run, log_sequence, make_blueprint, write_recording
 from ivos_bench.viz.recording import selection_slug
+from ivos_bench.viz.blueprint import paths
 
 RUN = "motadapt-run"
 T = "/" + TEACH
@@ -179,7 +180,11 @@ def test_blueprint_lays_out_image_views_and_time_series(world: World, tmp_path: 
     task_view = next(iter(root.contents))
     images, scores, robot = task_view.contents
     names = [str(v.name) for v in images.contents]
-    assert names == ["ground truth", f"{RUN}: prediction", f"{RUN}: probability bottle3"]
+    assert names == ["ground truth", f"{RUN}: prediction", f"{RUN}: errors",
+                     f"{RUN}: probability bottle3", "legend"]
+    prediction = list(images.contents)[1]
+    assert {str(c) for c in prediction.contents} >= {
+        f"{paths(TASK).prediction(RUN)}", f"{paths(TASK).prediction_outline(RUN)}"}
     assert [str(v.name) for v in scores.contents] == ["J", "F", "IoU"]
     assert len(robot.contents) == 3
 
