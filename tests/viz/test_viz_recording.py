@@ -16,8 +16,8 @@ from ivos_bench import cli
 from ivos_bench.errors import IvosError
 from ivos_bench.viz import classes as C
 from ivos_bench.viz import default_rrd_name, load_run, log_sequence, make_blueprint, write_recording
-from ivos_bench.viz.recording import selection_slug
 from ivos_bench.viz.blueprint import paths
+from ivos_bench.viz.recording import selection_slug
 
 RUN = "motadapt-run"
 T = "/" + TEACH
