@@ -1,7 +1,8 @@
 """The robot: a 7-joint KUKA LBR iiwa 14 R820 (forward kinematics, planar IK, drawing).
 
 Joint angles are radians. Forward kinematics uses the standard Denavit-Hartenberg table
-of the LBR iiwa 14 (link offsets 0.36, 0.42, 0.40, 0.126 m). The camera sees the robot's
+of the LBR iiwa 14 (link offsets 0.36, 0.42, 0.40, 0.126 m) of
+:mod:`ivos_bench.trajectory.kinematics`. The camera sees the robot's
 x-z plane from the side (orthographic): image u = base_u + facing * scale * x,
 v = base_v - scale * z.
 """
@@ -15,14 +16,15 @@ from scipy.optimize import least_squares
 
 from ivos_bench.synth.render import Entity, Part, flat_texture
 from ivos_bench.synth.shapes import ellipse
+from ivos_bench.trajectory.kinematics import IIWA14
 
-MODEL = "KUKA LBR iiwa 14 R820"
+MODEL = IIWA14.name
 JOINT_NAMES = ("a1", "a2", "a3", "a4", "a5", "a6", "a7")
 #: Joint limits of the LBR iiwa 14 R820, radians (±170, ±120, ±170, ±120, ±170, ±120, ±175 deg).
-JOINT_LIMITS = np.deg2rad(np.array([[-170, 170], [-120, 120], [-170, 170], [-120, 120],
-                                    [-170, 170], [-120, 120], [-175, 175]], dtype=np.float64))
-_D = (0.36, 0.0, 0.42, 0.0, 0.40, 0.0, 0.126)
-_ALPHA = (-np.pi / 2, np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, np.pi / 2, 0.0)
+JOINT_LIMITS = IIWA14.joint_limits
+# The DH table of ivos_bench.trajectory.kinematics (its a_i are all zero).
+_D = IIWA14.d
+_ALPHA = IIWA14.alpha
 #: Length of the gripper from the flange to the fingertips, metres.
 TOOL = 0.16
 
