@@ -43,6 +43,11 @@ LEADERBOARD_ENTRIES: tuple[str, ...] = ("all", "shipped", "folder")
 TRANSFORMATIONS: tuple[str, ...] = ("translation", "scale", "planar_rotation",
                                     "out_of_plane_rotation", "non_rigid")
 ILLUMINATIONS: tuple[str, ...] = ("daylight", "indoor")
+#: The robot arms the viewer draws in 3D (``ivos-bench view --robot-model``), by full name
+#: and by short alias, in the same order (``ivos_bench.trajectory.kinematics.MODELS``
+#: defines each). The first is IVOS's robot (docs/data-layout.md, ``session.json``).
+ROBOT_MODELS: tuple[str, ...] = ("KUKA LBR iiwa 14 R820", "KUKA LBR iiwa 7 R800")
+ROBOT_MODEL_ALIASES: tuple[str, ...] = ("iiwa14", "iiwa7")
 
 #: Metric families: which aggregation computes a score (``ivos_bench.evaluate.aggregate``).
 DAVIS, IVOS, FBMS = "davis", "ivos", "fbms"

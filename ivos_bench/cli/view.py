@@ -14,6 +14,7 @@ from ivos_bench.cli.options import (
     selection_options,
     storage_options,
 )
+from ivos_bench.vocab import ROBOT_MODEL_ALIASES, ROBOT_MODELS
 
 
 @click.command("view")
@@ -34,14 +35,21 @@ from ivos_bench.cli.options import (
                    "predicted), e.g. a taught instance's teaching, scale, rotation and task "
                    "videos.")
 @click.option("--no-polygons", is_flag=True, help="Leave out the VIA polygon outlines.")
+@click.option("--robot-model", type=click.Choice([*ROBOT_MODELS, *ROBOT_MODEL_ALIASES]),
+              default=ROBOT_MODELS[0], show_default=True,
+              help="The arm drawn in 3D from the joint angles of robot task sequences (the "
+                   "index does not record it; the default is the robot of IVOS, "
+                   "session.json `robot.model` in docs/data-layout.md).")
 @storage_options
 def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spawn: bool,
-         serve: bool, run_sequences: bool, no_polygons: bool, **kwargs: Any) -> None:
+         serve: bool, run_sequences: bool, no_polygons: bool, robot_model: str,
+         **kwargs: Any) -> None:
     """Show INDEX's selected sequences (and --run results) in the rerun viewer.
 
     Per sequence: frames, ground truth and VIA polygons, each run's predictions,
-    probabilities, pseudo-labels and per-frame J/F/IoU, and robot joint trajectories,
-    on a `frame` and a `time` timeline, laid out ready to read. See docs/viewer.md.
+    probabilities, pseudo-labels and per-frame J/F/IoU, and robot joint trajectories
+    with the arm in 3D, on a `frame` and a `time` timeline, laid out ready to read. See
+    docs/viewer.md.
 
     INDEX (and its dataset) and --run may be URIs (s3://..., gs://...): files are read
     one by one as they are logged.
@@ -57,7 +65,7 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,
                                             run_sequences=run_sequences,
-                                            polygons=not no_polygons)
+                                            polygons=not no_polygons, robot_model=robot_model)
         if url is None:
             click.echo("sent to the rerun viewer", err=True)
             return
@@ -69,6 +77,6 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
     names = [as_path(r).name for r in runs] if run_sequences else []
     out = save if save is not None else Path(recording.default_rrd_name(selection, names))
     path = recording.write_recording(index, out, selection, runs, run_sequences=run_sequences,
-                                     polygons=not no_polygons)
+                                     polygons=not no_polygons, robot_model=robot_model)
     size_mib = path.stat().st_size / 2**20
     click.echo(f"wrote {path} ({size_mib:.1f} MiB); open it with `rerun {path}`")

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ivos_bench.errors import IvosError
+from ivos_bench.vocab import ROBOT_MODELS
 
 #: Number of joints of an LBR iiwa.
 NUM_JOINTS = 7
@@ -84,11 +85,11 @@ IIWA7 = RobotModel("KUKA LBR iiwa 7 R800", d=(0.34, 0.0, 0.40, 0.0, 0.40, 0.0, 0
                    alpha=_TWISTS, a=(0.0,) * NUM_JOINTS, limits_deg=_LIMITS_DEG,
                    aliases=("iiwa7",))
 
-#: Known models by full name.
+#: Known models by full name, in the order of :data:`ivos_bench.vocab.ROBOT_MODELS`.
 MODELS: dict[str, RobotModel] = {m.name: m for m in (IIWA14, IIWA7)}
 #: The model assumed when none is named: the one IVOS's data layout documents
 #: (docs/data-layout.md, ``session.json`` ``robot.model``).
-DEFAULT_MODEL = IIWA14.name
+DEFAULT_MODEL = ROBOT_MODELS[0]
 
 
 def model_names() -> list[str]:

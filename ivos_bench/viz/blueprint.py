@@ -65,6 +65,10 @@ class Paths:
         waypoints recorded``."""
         return _join(self.root, "robot", quantity, joint)
 
+    def robot_3d(self, part: str | None = None) -> str:
+        """``<seq>/robot/arm[/<part>]``: the arm drawn in 3D (:mod:`ivos_bench.viz.robot_3d`)."""
+        return _join(self.root, "robot", "arm", part)
+
 
 def paths(sequence_id: str) -> Paths:
     """Entity paths of a sequence: its id's parts, escaped, under ``/``."""
@@ -91,6 +95,7 @@ class SequenceLayout:
     ground_truth: bool = False
     polygons: bool = False
     robot: bool = False
+    robot_3d: str | None = None  # the robot model of the arm drawn in 3D, None: no arm
     runs: list[RunLayout] = field(default_factory=list)
 
     @property
@@ -127,7 +132,11 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
             rrb.TimeSeriesView(name=metric, origin=p.score(metric))
             for metric in ("J", "F", "IoU")]))
     if layout.robot:
+        arm: list[rrb.View] = [rrb.Spatial3DView(
+            name=f"robot arm ({layout.robot_3d})", origin=p.robot_3d(),
+            contents=[f"{p.robot_3d()}/**"])] if layout.robot_3d else []
         rows.append(rrb.Horizontal(
+            *arm,
             rrb.TimeSeriesView(name="joint position [rad]", origin=p.robot("position"),
                                contents=[f"{p.robot('position')}/**", f"{p.robot('waypoints')}/**",
                                          f"{p.robot('recorded')}/**"]),

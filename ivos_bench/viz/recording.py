@@ -20,6 +20,8 @@ from ivos_bench.errors import IvosError
 from ivos_bench.index.selection import Selection
 from ivos_bench.progress import progress_bar
 from ivos_bench.storage import StorePath
+from ivos_bench.trajectory.kinematics import DEFAULT_MODEL, RobotModel
+from ivos_bench.trajectory.kinematics import robot_model as resolve_model
 from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
 from ivos_bench.viz.log import DEFAULT_BATCH
 from ivos_bench.viz.runs import Run
@@ -72,12 +74,17 @@ def recording_id_for(idx: Any, sequence_ids: list[str], runs: list[Run]) -> str:
 
 def log_recording(rec: rr.RecordingStream, idx: Any, sequence_ids: Iterable[str],
                   runs: Iterable[Run | str | Path] = (), *, polygons: bool = True,
-                  batch: int = DEFAULT_BATCH, blueprint: bool = True) -> list[SequenceLayout]:
-    """Log several sequences (and runs) to ``rec``, then send the blueprint."""
+                  batch: int = DEFAULT_BATCH, blueprint: bool = True,
+                  robot_model: str | RobotModel = DEFAULT_MODEL) -> list[SequenceLayout]:
+    """Log several sequences (and runs) to ``rec``, then send the blueprint; robot task
+    sequences draw the arm of ``robot_model`` (a name or alias of
+    :data:`ivos_bench.trajectory.kinematics.MODELS`)."""
+    resolve_model(robot_model)  # an unknown name fails before anything is logged
     run_list = as_runs(runs)
     ids = list(sequence_ids)
     bar = progress_bar(ids, desc="view", unit="seq", show=None if len(ids) >= 2 else False)
-    layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch) for s in bar]
+    layouts = [log_sequence(rec, idx, s, run_list, polygons=polygons, batch=batch,
+                            robot_model=robot_model) for s in bar]
     if blueprint:
         rec.send_blueprint(make_blueprint(layouts))
     return layouts
@@ -93,7 +100,8 @@ def _open(index: Any) -> Any:
 
 def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection: Any = None,
                     runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
-                    polygons: bool = True, batch: int = DEFAULT_BATCH) -> Path:
+                    polygons: bool = True, batch: int = DEFAULT_BATCH,
+                    robot_model: str | RobotModel = DEFAULT_MODEL) -> Path:
     """Write one .rrd of the selected sequences with ground truth and the runs' layers.
 
     ``index_path`` is an index folder (or an opened index); ``selection`` a
@@ -101,10 +109,12 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     (``{"instance": "bottle2"}``); ``runs`` are RUN_DIRs; ``run_sequences`` keeps only the
     selected sequences the runs cover (for an ``hri`` run of one taught instance: its
     teaching video with the pseudo-labels and every video it was evaluated on, tasks
-    included). The file is written atomically
+    included); ``robot_model`` names the arm drawn in 3D for robot task sequences
+    (default the LBR iiwa 14 R820 of IVOS). The file is written atomically
     (a temporary sibling renamed into place). Returns the path written.
     """
     out = Path(out_rrd)
+    resolve_model(robot_model)
     idx = _open(index_path)
     run_list = as_runs(runs)
     ids = select_sequences(idx, selection, run_list, run_sequences)
@@ -118,7 +128,8 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
                             file=out) from exc
         try:
             rec.save(str(tmp))
-            log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+            log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
+                          robot_model=robot_model)
             rec.flush()
             rec.disconnect()
             if tmp.stat().st_size == 0:  # the file sink reports its failures only in its log
@@ -140,11 +151,13 @@ def can_spawn_viewer() -> bool:
 
 def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
                      runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
-                     polygons: bool = True, batch: int = DEFAULT_BATCH
+                     polygons: bool = True, batch: int = DEFAULT_BATCH,
+                     robot_model: str | RobotModel = DEFAULT_MODEL
                      ) -> tuple[rr.RecordingStream, str | None]:
     """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer) or ``serve`` (a
     gRPC server in this process; returns its URL). The caller keeps the process alive
     while serving."""
+    resolve_model(robot_model)
     idx = _open(index_path)
     run_list = as_runs(runs)
     ids = select_sequences(idx, selection, run_list, run_sequences)
@@ -161,6 +174,7 @@ def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = N
         url = rec.serve_grpc(server_memory_limit="25%")
     else:
         raise IvosError(f"unknown viewer mode {mode!r} (spawn or serve)")
-    log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+    log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
+                  robot_model=robot_model)
     rec.flush()
     return rec, url

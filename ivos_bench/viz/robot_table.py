@@ -39,6 +39,19 @@ def _matrix(df: pd.DataFrame, prefix: str, joints: list[int]) -> np.ndarray | No
     return None if np.all(np.isnan(arr)) else arr
 
 
+def trajectory_kinds(table: pd.DataFrame) -> pd.Series:
+    """Each row's kind, normalised to ``sample``, ``waypoint`` or ``recorded`` (plural and
+    older spellings accepted; anything else is kept, lower-cased)."""
+    return table["kind"].map(lambda k: _KINDS.get(str(k).lower(), str(k).lower()))
+
+
+def rows_of_kind(table: pd.DataFrame, kind: str) -> pd.DataFrame:
+    """The rows of one (normalised) ``kind``, in time order (then ``row``)."""
+    part = table[trajectory_kinds(table) == kind]
+    order = [c for c in ("time_s", "row") if c in part.columns]
+    return part.sort_values(order, kind="stable")
+
+
 def log_trajectory_table(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline,
                          table: pd.DataFrame | None) -> bool:
     """Log a sequence's trajectories; returns whether there was anything to log."""
@@ -48,14 +61,11 @@ def log_trajectory_table(rec: rr.RecordingStream, p: Paths, timeline: SequenceTi
     if "kind" not in table.columns or "time_s" not in table.columns or not joints:
         raise IvosError("trajectories table lacks kind, time_s or q<j> columns")
     names = [f"a{j}" for j in joints]
-    kinds = table["kind"].map(lambda k: _KINDS.get(str(k).lower(), str(k).lower()))
     logged = False
     for kind in ("sample", "waypoint", "recorded"):
-        part = table[kinds == kind]
+        part = rows_of_kind(table, kind)
         if not len(part):
             continue
-        order = [c for c in ("time_s", "row") if c in part.columns]
-        part = part.sort_values(order, kind="stable")
         times = part["time_s"].to_numpy(np.float64)
         pos = _matrix(part, "q", joints)
         if pos is None:

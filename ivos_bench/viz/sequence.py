@@ -26,6 +26,7 @@ from ivos_bench.run_folder import (
     PSEUDO_POSITIVE_VALUE,
 )
 from ivos_bench.storage import AnyPath, StorePath
+from ivos_bench.trajectory.kinematics import DEFAULT_MODEL, RobotModel
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
 from ivos_bench.viz.log import (
@@ -37,6 +38,7 @@ from ivos_bench.viz.log import (
     log_segmentations,
 )
 from ivos_bench.viz.regions_table import log_region_table
+from ivos_bench.viz.robot_3d import log_arm_table
 from ivos_bench.viz.robot_table import log_trajectory_table
 from ivos_bench.viz.runs import Run, load_run, read_png
 from ivos_bench.viz.series import log_scores, object_label
@@ -240,11 +242,13 @@ def _one_row(df: pd.DataFrame, sequence_id: str) -> dict[str, Any]:
 
 def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
                  runs: Sequence[Run | str | Path] = (), *, polygons: bool = True,
-                 batch: int = DEFAULT_BATCH) -> SequenceLayout:
+                 batch: int = DEFAULT_BATCH, robot_model: str | RobotModel = DEFAULT_MODEL
+                 ) -> SequenceLayout:
     """Log one sequence of an index and the given runs' layers of it to ``rec``.
 
     Logs the frames (JPEG), the ground truth of annotated frames, the VIA polygons, robot
-    trajectories where the index has them, and per run: predictions, saved probabilities,
+    trajectories where the index has them (joint plots, and the arm of ``robot_model`` in
+    3D, :mod:`ivos_bench.viz.robot_3d`), and per run: predictions, saved probabilities,
     pseudo-labels (on the teaching sequence) and per-frame scores. Returns what was
     logged, for :func:`ivos_bench.viz.make_blueprint`.
     """
@@ -284,7 +288,10 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
         layout.ground_truth = True
     if polygons:
         layout.polygons = log_region_table(rec, p, timeline, idx.regions(sequence=sequence_id)) > 0
-    layout.robot = log_trajectory_table(rec, p, timeline, _trajectories(idx, sequence_id))
+    trajectories = _trajectories(idx, sequence_id)
+    layout.robot = log_trajectory_table(rec, p, timeline, trajectories)
+    if layout.robot:
+        layout.robot_3d = log_arm_table(rec, p, trajectories, robot_model)
     frame_of = {str(n): int(f) for n, f in zip(frames["name"], frames["frame_index"], strict=True)}
     for r in runs:
         run = r if isinstance(r, Run) else load_run(r)

@@ -24,6 +24,7 @@ from ivos_bench.trajectory.kinematics import (
     robot_model,
     tool_position,
 )
+from ivos_bench.vocab import ROBOT_MODEL_ALIASES, ROBOT_MODELS
 
 PI = np.pi
 ANGLES = arrays(np.float64, (7,), elements=st.floats(-2 * PI, 2 * PI, allow_nan=False))
@@ -150,6 +151,8 @@ def test_registry_names_aliases_and_limits() -> None:
     assert DEFAULT_MODEL == "KUKA LBR iiwa 14 R820"
     assert set(MODELS) == {"KUKA LBR iiwa 14 R820", "KUKA LBR iiwa 7 R800"}
     assert model_names() == ["KUKA LBR iiwa 14 R820", "KUKA LBR iiwa 7 R800", "iiwa14", "iiwa7"]
+    assert model_names() == [*ROBOT_MODELS, *ROBOT_MODEL_ALIASES]  # the CLI's choices
+    assert [robot_model(a).name for a in ROBOT_MODEL_ALIASES] == list(ROBOT_MODELS)
     assert robot_model("iiwa7") is IIWA7 and robot_model("IIWA14") is IIWA14
     assert robot_model("kuka lbr iiwa 7 r800") is IIWA7 and robot_model(IIWA14) is IIWA14
     with pytest.raises(IvosError, match=r"unknown robot model 'ur5' \(known: KUKA LBR iiwa 14"):

@@ -181,7 +181,9 @@ def test_blueprint_lays_out_image_views_and_time_series(world: World, tmp_path: 
     names = [str(v.name) for v in images.contents]
     assert names == ["ground truth", f"{RUN}: prediction", f"{RUN}: probability bottle3"]
     assert [str(v.name) for v in scores.contents] == ["J", "F", "IoU"]
-    assert len(robot.contents) == 3
+    assert [str(v.name) for v in robot.contents] == [  # the arm in 3D beside the joint plots
+        "robot arm (KUKA LBR iiwa 14 R820)", "joint position [rad]", "joint velocity [rad/s]",
+        "joint acceleration [rad/s²]"]
 
 
 def test_selection_picks_sequences_and_names_the_default_file(world: World,
