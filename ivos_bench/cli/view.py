@@ -29,6 +29,9 @@ from ivos_bench.cli.options import (
 @click.option("--spawn", is_flag=True, help="Start a native rerun viewer and stream to it.")
 @click.option("--serve", is_flag=True,
               help="Serve the recording over gRPC from this process until Ctrl-C.")
+@click.option("--connect", "connect", metavar="URL", default=None,
+              help="Stream to a running viewer at URL (a `rerun` started on this machine "
+                   "listens at rerun+http://127.0.0.1:9876/proxy).")
 @click.option("--run-sequences", is_flag=True,
               help="Only the selected sequences the --run folders cover (taught on or "
                    "predicted), e.g. a taught instance's teaching, scale, rotation and task "
@@ -36,7 +39,8 @@ from ivos_bench.cli.options import (
 @click.option("--no-polygons", is_flag=True, help="Leave out the VIA polygon outlines.")
 @storage_options
 def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spawn: bool,
-         serve: bool, run_sequences: bool, no_polygons: bool, **kwargs: Any) -> None:
+         serve: bool, connect: str | None, run_sequences: bool, no_polygons: bool,
+         **kwargs: Any) -> None:
     """Show INDEX's selected sequences (and --run results) in the rerun viewer.
 
     Per sequence: frames, ground truth and VIA polygons, each run's predictions,
@@ -47,12 +51,17 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
     one by one as they are logged.
     """
     selection = selection_from_kwargs(kwargs)
-    if sum((save is not None, spawn, serve)) > 1:
-        raise click.UsageError("give at most one of --save, --spawn, --serve")
+    if sum((save is not None, spawn, serve, connect is not None)) > 1:
+        raise click.UsageError("give at most one of --save, --spawn, --serve, --connect")
     if run_sequences and not runs:
         raise click.UsageError("--run-sequences needs at least one --run")
     from ivos_bench.viz import recording
 
+    if connect is not None:
+        recording.stream_recording(index, "connect", selection, runs, url=connect,
+                                   run_sequences=run_sequences, polygons=not no_polygons)
+        click.echo(f"sent to the rerun viewer at {connect}", err=True)
+        return
     if spawn or serve or (save is None and recording.can_spawn_viewer()):
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,

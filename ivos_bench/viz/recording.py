@@ -7,6 +7,7 @@ import contextlib
 import os
 import re
 import shutil
+import socket
 import sys
 import uuid
 from collections.abc import Iterable
@@ -138,19 +139,48 @@ def can_spawn_viewer() -> bool:
     return has_display and (exe.exists() or shutil.which("rerun") is not None)
 
 
+#: Where a viewer started with ``rerun`` listens for SDKs.
+DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
+
+
+def check_listening(url: str, timeout: float = 2.0) -> None:
+    """IvosError unless something accepts TCP connections at ``url``'s host and port
+    (rerun's gRPC client would buffer silently instead of failing)."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url)
+        host, port = parts.hostname, parts.port
+    except ValueError as exc:
+        raise IvosError(f"not a rerun viewer URL: {url} ({exc})") from exc
+    if parts.scheme not in ("rerun", "rerun+http", "rerun+https") or not host:
+        raise IvosError(f"not a rerun viewer URL: {url} (expected e.g. {DEFAULT_CONNECT_URL})")
+    if port is None:
+        port = 80 if parts.scheme == "rerun+http" else 443
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise IvosError(f"no rerun viewer listens at {url} ({exc.strerror or exc}): start "
+                        "one with `rerun`, or use --spawn or --save") from exc
+
+
 def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
                      runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
-                     polygons: bool = True, batch: int = DEFAULT_BATCH
+                     polygons: bool = True, batch: int = DEFAULT_BATCH, url: str | None = None
                      ) -> tuple[rr.RecordingStream, str | None]:
-    """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer) or ``serve`` (a
-    gRPC server in this process; returns its URL). The caller keeps the process alive
-    while serving."""
+    """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer), ``serve`` (a
+    gRPC server in this process; returns its URL) or ``connect`` (to the viewer at
+    ``url``, default :data:`DEFAULT_CONNECT_URL`; IvosError when none listens there; the
+    data is sent when this returns). The caller keeps the process alive while serving."""
+    if mode == "connect":
+        check_listening(url or DEFAULT_CONNECT_URL)
     idx = _open(index_path)
     run_list = as_runs(runs)
     ids = select_sequences(idx, selection, run_list, run_sequences)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id_for(idx, ids, run_list),
                              send_properties=False)
-    url: str | None = None
+    served: str | None = None
     if mode == "spawn":
         if not can_spawn_viewer():
             raise IvosError("no rerun viewer can be started here (no display, or no `rerun` "
@@ -158,9 +188,13 @@ def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = N
         rec.spawn()
     elif mode == "serve":
         # the server keeps the whole recording for viewers that connect later
-        url = rec.serve_grpc(server_memory_limit="25%")
+        served = rec.serve_grpc(server_memory_limit="25%")
+    elif mode == "connect":
+        rec.connect_grpc(url or DEFAULT_CONNECT_URL)
     else:
-        raise IvosError(f"unknown viewer mode {mode!r} (spawn or serve)")
+        raise IvosError(f"unknown viewer mode {mode!r} (spawn, serve or connect)")
     log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
     rec.flush()
-    return rec, url
+    if mode == "connect":
+        rec.disconnect()  # the data is sent (flushed); the viewer keeps the recording
+    return rec, served
