@@ -1,4 +1,4 @@
-"""What the rerun data loader (``rerun-loader-ivos-bench``, :mod:`ivos_bench.cli.rerun_loader`)
+"""What the rerun data loader (``rerun-importer-ivos-bench``, :mod:`ivos_bench.cli.rerun_loader`)
 logs: an index folder's sequences, or a RUN_DIR's sequences with its index, to stdout, the
 stream rerun reads from an external loader (docs/viewer.md)."""
 
