@@ -53,11 +53,13 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
         raise click.UsageError("--run-sequences needs at least one --run")
     from ivos_bench.viz import recording
 
+    layouts: list[Any] = []
     if spawn or serve or (save is None and recording.can_spawn_viewer()):
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,
                                             run_sequences=run_sequences,
-                                            polygons=not no_polygons)
+                                            polygons=not no_polygons, layouts=layouts)
+        _echo_comparisons(layouts, len(runs))
         if url is None:
             click.echo("sent to the rerun viewer", err=True)
             return
@@ -69,6 +71,22 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
     names = [as_path(r).name for r in runs] if run_sequences else []
     out = save if save is not None else Path(recording.default_rrd_name(selection, names))
     path = recording.write_recording(index, out, selection, runs, run_sequences=run_sequences,
-                                     polygons=not no_polygons)
+                                     polygons=not no_polygons, layouts=layouts)
     size_mib = path.stat().st_size / 2**20
     click.echo(f"wrote {path} ({size_mib:.1f} MiB); open it with `rerun {path}`")
+    _echo_comparisons(layouts, len(runs))
+
+
+def _echo_comparisons(layouts: list[Any], num_runs: int) -> None:
+    """With two or more runs: the comparison of each later run with the first (totals and
+    the top 5 frames by |dJ| over the recording), on stdout."""
+    if num_runs < 2:
+        return
+    from ivos_bench.viz.compare import format_summaries
+
+    summaries = [c.summary for lay in layouts for c in lay.comparisons]
+    if not summaries:
+        click.echo("compared runs: no sequence is scored by the first run and another")
+        return
+    for line in format_summaries(summaries, k=5):
+        click.echo(line)

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ivos_bench.viz.compare_log import ComparisonLayout, comparison_rows
 from ivos_bench.viz.log import entity_path
 
 
@@ -92,6 +93,8 @@ class SequenceLayout:
     polygons: bool = False
     robot: bool = False
     runs: list[RunLayout] = field(default_factory=list)
+    #: runs compared (each later run against the first), ivos_bench.viz.compare_log
+    comparisons: list[ComparisonLayout] = field(default_factory=list)
 
     @property
     def paths(self) -> Paths:
@@ -126,6 +129,7 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
         rows.append(rrb.Horizontal(*[
             rrb.TimeSeriesView(name=metric, origin=p.score(metric))
             for metric in ("J", "F", "IoU")]))
+    rows.extend(comparison_rows(p.root, layout.comparisons))
     if layout.robot:
         rows.append(rrb.Horizontal(
             rrb.TimeSeriesView(name="joint position [rad]", origin=p.robot("position"),

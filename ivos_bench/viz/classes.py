@@ -12,6 +12,7 @@ id             meaning
 1              void / ignored (255 in ground truth; ignored pseudo-label pixels)
 2, 3           pseudo-label negative, positive
 4              foreground of a prediction that names no object (0/255 masks)
+7, 8           two runs compared: foreground of run A only, of run B only
 10, 11, 12     roles ``object``, ``human``, ``distractor``
 20 + n         unnamed object with label value n (1..79; DAVIS objects), DAVIS palette colour
 100 + k        category k of :data:`CATEGORIES` (1-based: apple 101 ... yogurt 112)
@@ -42,6 +43,10 @@ VOID = 1
 PSEUDO_NEGATIVE = 2
 PSEUDO_POSITIVE = 3
 FOREGROUND = 4
+#: Two runs' predictions compared (ivos_bench.viz.compare_log): foreground of only run A
+#: (the first ``--run``) / only run B.
+ONLY_A = 7
+ONLY_B = 8
 ROLE_IDS: dict[str, int] = {"object": 10, "human": 11, "distractor": 12}
 
 _FIXED: dict[int, tuple[str, tuple[int, int, int]]] = {
@@ -50,6 +55,8 @@ _FIXED: dict[int, tuple[str, tuple[int, int, int]]] = {
     PSEUDO_NEGATIVE: ("pseudo-label negative", (220, 40, 40)),
     PSEUDO_POSITIVE: ("pseudo-label positive", (40, 200, 60)),
     FOREGROUND: ("foreground", (255, 200, 0)),
+    ONLY_A: ("only run A", (230, 60, 200)),
+    ONLY_B: ("only run B", (0, 190, 230)),
     ROLE_IDS["object"]: ("object", (255, 140, 0)),
     ROLE_IDS["human"]: ("human", (230, 180, 150)),
     ROLE_IDS["distractor"]: ("distractor", (90, 120, 255)),
@@ -157,8 +164,8 @@ def instance_color(instance: str) -> tuple[int, int, int]:
 
 
 def fixed_classes() -> list[ClassInfo]:
-    """The name-independent entries (background, void, pseudo-labels, foreground, roles,
-    unnamed objects)."""
+    """The name-independent entries (background, void, pseudo-labels, foreground, run
+    disagreement, roles, unnamed objects)."""
     fixed = [ClassInfo(i, label, color) for i, (label, color) in sorted(_FIXED.items())]
     return fixed + [ClassInfo(_ANON_BASE + n, f"object {n}", davis_color(n))
                     for n in range(1, _ANON_MAX + 1)]

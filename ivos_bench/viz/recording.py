@@ -93,7 +93,8 @@ def _open(index: Any) -> Any:
 
 def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection: Any = None,
                     runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
-                    polygons: bool = True, batch: int = DEFAULT_BATCH) -> Path:
+                    polygons: bool = True, batch: int = DEFAULT_BATCH,
+                    layouts: list[SequenceLayout] | None = None) -> Path:
     """Write one .rrd of the selected sequences with ground truth and the runs' layers.
 
     ``index_path`` is an index folder (or an opened index); ``selection`` a
@@ -102,7 +103,9 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     selected sequences the runs cover (for an ``hri`` run of one taught instance: its
     teaching video with the pseudo-labels and every video it was evaluated on, tasks
     included). The file is written atomically
-    (a temporary sibling renamed into place). Returns the path written.
+    (a temporary sibling renamed into place). Returns the path written; ``layouts``, when
+    given, gets what was logged of each sequence appended (its ``comparisons`` carry the
+    runs' comparison summaries).
     """
     out = Path(out_rrd)
     idx = _open(index_path)
@@ -118,7 +121,7 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
                             file=out) from exc
         try:
             rec.save(str(tmp))
-            log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+            logged = log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
             rec.flush()
             rec.disconnect()
             if tmp.stat().st_size == 0:  # the file sink reports its failures only in its log
@@ -127,6 +130,8 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
             with contextlib.suppress(Exception):
                 rec.disconnect()
             raise
+    if layouts is not None:
+        layouts.extend(logged)
     return out
 
 
@@ -140,11 +145,12 @@ def can_spawn_viewer() -> bool:
 
 def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
                      runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
-                     polygons: bool = True, batch: int = DEFAULT_BATCH
+                     polygons: bool = True, batch: int = DEFAULT_BATCH,
+                     layouts: list[SequenceLayout] | None = None
                      ) -> tuple[rr.RecordingStream, str | None]:
     """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer) or ``serve`` (a
     gRPC server in this process; returns its URL). The caller keeps the process alive
-    while serving."""
+    while serving. ``layouts`` as in :func:`write_recording`."""
     idx = _open(index_path)
     run_list = as_runs(runs)
     ids = select_sequences(idx, selection, run_list, run_sequences)
@@ -161,6 +167,8 @@ def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = N
         url = rec.serve_grpc(server_memory_limit="25%")
     else:
         raise IvosError(f"unknown viewer mode {mode!r} (spawn or serve)")
-    log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
+    logged = log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch)
     rec.flush()
+    if layouts is not None:
+        layouts.extend(logged)
     return rec, url

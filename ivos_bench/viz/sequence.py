@@ -28,6 +28,7 @@ from ivos_bench.run_folder import (
 from ivos_bench.storage import AnyPath, StorePath
 from ivos_bench.viz import classes as C
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
+from ivos_bench.viz.compare_log import log_comparisons
 from ivos_bench.viz.log import (
     DEFAULT_BATCH,
     SequenceTimeline,
@@ -245,8 +246,9 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
 
     Logs the frames (JPEG), the ground truth of annotated frames, the VIA polygons, robot
     trajectories where the index has them, and per run: predictions, saved probabilities,
-    pseudo-labels (on the teaching sequence) and per-frame scores. Returns what was
-    logged, for :func:`ivos_bench.viz.make_blueprint`.
+    pseudo-labels (on the teaching sequence) and per-frame scores; with two or more runs
+    scored on it, each later run compared with the first (:mod:`ivos_bench.viz.compare_log`).
+    Returns what was logged, for :func:`ivos_bench.viz.make_blueprint`.
     """
     seq = _one_row(idx.sequences(sequence=sequence_id), sequence_id)
     frames = idx.frames(sequence=sequence_id)
@@ -286,12 +288,16 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
         layout.polygons = log_region_table(rec, p, timeline, idx.regions(sequence=sequence_id)) > 0
     layout.robot = log_trajectory_table(rec, p, timeline, _trajectories(idx, sequence_id))
     frame_of = {str(n): int(f) for n, f in zip(frames["name"], frames["frame_index"], strict=True)}
+    loaded: list[Run] = []
     for r in runs:
         run = r if isinstance(r, Run) else load_run(r)
         check_run_matches(idx, run)
+        loaded.append(run)
         run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, batch)
         if run_layout is not None:
             layout.runs.append(run_layout)
+    layout.comparisons = log_comparisons(rec, p.root, timeline, loaded, sequence_id, frame_of,
+                                         batch=batch)
     return layout
 
 
