@@ -200,8 +200,9 @@ def summary_markdown(summary: CompareSummary) -> str:
     if s.top:
         lines += [f"## Top {len(s.top)} frames by |dJ|", "",
                   "| frame | J_A | J_B | dJ | better |", "|---:|---:|---:|---:|:---|"]
+        name = {"A": f"A ({s.run_a})", "B": f"B ({s.run_b})", "equal": "equal"}
         lines += [f"| {t.frame_index} | {t.J_A:.4f} | {t.J_B:.4f} | {_signed(t.dJ)} "
-                  f"| {t.better} |" for t in s.top]
+                  f"| {name[t.better]} |" for t in s.top]
     else:
         lines.append("No frame scored by both runs has a finite J.")
     return "\n".join(lines) + "\n"
