@@ -172,11 +172,11 @@ def _summary(seq: str, tops: list[tuple[int, float]], run_b: str = "b") -> Compa
 
 def test_terminal_lines_rank_frames_over_all_sequences() -> None:
     lines = format_summaries([_summary("s1", [(3, 0.25), (1, -0.5)]),
-                              _summary("s2", [(0, 0.5), (7, 0.125)]),
+                              _summary("s2", [(0, 0.5), (7, 0.125), (5, 0.0625)]),
                               _summary("s1", [(2, 0.75)], run_b="c")], k=3)
-    assert lines[0] == ("a (A) vs b (B): 2 sequence(s), 4 frame(s) compared, "
-                        "mean dJ = J_A - J_B +0.0938")
-    assert lines[1] == ("  A better on 3, B better on 1, equal on 0; scored by A only 2, "
+    assert lines[0] == ("a (A) vs b (B): 2 sequence(s), 5 frame(s) compared, "
+                        "mean dJ = J_A - J_B +0.0875")  # over the frames, not the sequences
+    assert lines[1] == ("  A better on 4, B better on 1, equal on 0; scored by A only 2, "
                         "by B only 0 frame(s)")
     rows = [line.split() for line in lines[3:6]]
     assert [(r[0], r[1], r[4], r[5]) for r in rows] == [
@@ -280,6 +280,17 @@ def test_recording_holds_dj_summary_and_disagreement(two_runs: tuple, tmp_path: 
 def test_one_run_logs_no_comparison(world: World, tmp_path: Path) -> None:
     out = write_recording(world.index, tmp_path / "one.rrd", None, [world.run_dir])
     assert not any("/compare" in k for k in read_rrd(out)[0])
+
+
+def test_one_object_compared_has_only_the_frame_series(two_runs: tuple,
+                                                       tmp_path: Path) -> None:
+    world, run_a, run_b = two_runs
+    _write_scores(run_a, {k: v for k, v in A_SCORES.items() if k[1] == 1})
+    out = write_recording(world.index, tmp_path / "o.rrd", None, [run_a, run_b])
+    ents = read_rrd(out)[0]
+    assert sorted(k for k in ents if k.startswith(f"{PAIR}/dJ")) == [f"{PAIR}/dJ"]
+    assert [v[0] for v in ents[f"{PAIR}/dJ"].values("Scalars:scalars")] == pytest.approx(
+        [0.5 - 0.8, 0.6 - 0.1])
 
 
 def _views(path: Path) -> set[tuple[str, str]]:
