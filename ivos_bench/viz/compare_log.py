@@ -23,6 +23,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ivos_bench.errors import IvosError
 from ivos_bench.masks import read_label_png
 from ivos_bench.storage import AnyPath
 from ivos_bench.viz import classes as C
@@ -107,7 +108,12 @@ def log_disagreement(rec: rr.RecordingStream, root: str, timeline: SequenceTimel
 
     def maps() -> Iterator[np.ndarray]:
         for fa, fb in pairs:
-            yield disagreement_map(read_label_png(fa), read_label_png(fb), C.ONLY_A, C.ONLY_B)
+            pa, pb = read_label_png(fa), read_label_png(fb)
+            try:
+                yield disagreement_map(pa, pb, C.ONLY_A, C.ONLY_B)
+            except IvosError as exc:
+                raise IvosError(f"{exc.message} (the prediction of {run_b.name} is {fb})",
+                                file=fa) from exc
     entity = f"{pair_root(root, run_a.name, run_b.name)}/disagreement"
     return log_segmentations(rec, entity, timeline, [frame_of[n] for n in names], maps(),
                              batch=batch)

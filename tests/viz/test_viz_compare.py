@@ -277,6 +277,17 @@ def test_recording_holds_dj_summary_and_disagreement(two_runs: tuple, tmp_path: 
     assert not any("/compare" in k for k in ents if k.startswith("/" + TEACH))
 
 
+def test_predictions_of_other_sizes_are_a_located_error(two_runs: tuple,
+                                                         tmp_path: Path) -> None:
+    world, run_a, run_b = two_runs
+    Image.fromarray(np.zeros((5, 5), np.uint8), mode="L").save(
+        run_b / "predictions" / TASK / "000002.png")
+    with pytest.raises(IvosError, match=r"000002\.png: predictions of shapes .* cannot be "
+                                        r"compared \(the prediction of other-run is"):
+        write_recording(world.index, tmp_path / "bad.rrd", None, [run_a, run_b])
+    assert not (tmp_path / "bad.rrd").exists()
+
+
 def test_one_run_logs_no_comparison(world: World, tmp_path: Path) -> None:
     out = write_recording(world.index, tmp_path / "one.rrd", None, [world.run_dir])
     assert not any("/compare" in k for k in read_rrd(out)[0])
