@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -14,6 +14,9 @@ from ivos_bench.cli.options import (
     selection_options,
     storage_options,
 )
+
+if TYPE_CHECKING:
+    from ivos_bench.viz.blueprint import SequenceLayout
 
 
 @click.command("view")
@@ -53,7 +56,7 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
         raise click.UsageError("--run-sequences needs at least one --run")
     from ivos_bench.viz import recording
 
-    layouts: list[Any] = []
+    layouts: list[SequenceLayout] = []
     if spawn or serve or (save is None and recording.can_spawn_viewer()):
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,
@@ -77,7 +80,7 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
     _echo_comparisons(layouts, len(runs))
 
 
-def _echo_comparisons(layouts: list[Any], num_runs: int) -> None:
+def _echo_comparisons(layouts: list[SequenceLayout], num_runs: int) -> None:
     """With two or more runs: the comparison of each later run with the first (totals and
     the top 5 frames by |dJ| over the recording), on stdout."""
     if num_runs < 2:

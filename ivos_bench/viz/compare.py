@@ -14,11 +14,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import pandas as pd
 
 from ivos_bench.errors import IvosError
+
+T = TypeVar("T")
 
 #: |dJ| at or below this counts as equal.
 EQUAL_TOL = 1e-9
@@ -167,10 +170,10 @@ def summarize(sequence_id: str, comparison: Comparison, k: int = TOP_K) -> Compa
         top=tuple(top_differences(comparison.frames, k)))
 
 
-def run_pairs(names: Sequence[str]) -> list[tuple[str, str]]:
-    """The pairs compared among runs in ``--run`` order: each later run against the first
-    (A = the first run); none for fewer than two runs."""
-    return [(names[0], n) for n in names[1:]]
+def run_pairs(runs: Sequence[T]) -> list[tuple[T, T]]:
+    """The pairs compared among runs (names or runs) in ``--run`` order: each later run
+    against the first (A = the first run); none for fewer than two runs."""
+    return [(runs[0], r) for r in runs[1:]]
 
 
 def _signed(x: float) -> str:

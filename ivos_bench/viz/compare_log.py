@@ -125,19 +125,18 @@ def log_comparisons(rec: rr.RecordingStream, root: str, timeline: SequenceTimeli
     """Compare each later run with the first on one sequence, where both have scores of
     it: the dJ series, the summary and the disagreement layer. Returns one layout per
     pair compared."""
-    by_name = {r.name: r for r in runs}
     out = []
-    for a, b in run_pairs([r.name for r in runs]):
-        sa, sb = by_name[a].sequence_scores(sequence_id), by_name[b].sequence_scores(sequence_id)
+    for a, b in run_pairs(list(runs)):
+        sa, sb = a.sequence_scores(sequence_id), b.sequence_scores(sequence_id)
         if sa.empty or sb.empty:
             continue
-        comparison = compare_scores(sa, sb, a, b)
+        comparison = compare_scores(sa, sb, a.name, b.name)
         summary = summarize(sequence_id, comparison)
         objects = log_dj(rec, root, timeline, comparison)
         log_summary(rec, root, summary)
-        shown = log_disagreement(rec, root, timeline, by_name[a], by_name[b], sequence_id,
-                                 frame_of, batch=batch) > 0
-        out.append(ComparisonLayout(a, b, summary, objects, shown))
+        shown = log_disagreement(rec, root, timeline, a, b, sequence_id, frame_of,
+                                 batch=batch) > 0
+        out.append(ComparisonLayout(a.name, b.name, summary, objects, shown))
     return out
 
 
