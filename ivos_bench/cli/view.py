@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -15,6 +15,9 @@ from ivos_bench.cli.options import (
     storage_options,
 )
 from ivos_bench.vocab import ROBOT_MODEL_ALIASES, ROBOT_MODELS
+
+if TYPE_CHECKING:
+    from ivos_bench.viz.blueprint import SequenceLayout
 
 
 @click.command("view")
@@ -64,17 +67,21 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
         raise click.UsageError("--run-sequences needs at least one --run")
     from ivos_bench.viz import recording
 
+    layouts: list[SequenceLayout] = []
     if connect is not None:
         recording.stream_recording(index, "connect", selection, runs, url=connect,
                                    run_sequences=run_sequences, polygons=not no_polygons,
-                                   robot_model=robot_model)
+                                   robot_model=robot_model, layouts=layouts)
         click.echo(f"sent to the rerun viewer at {connect}", err=True)
+        _echo_comparisons(layouts, len(runs))
         return
     if spawn or serve or (save is None and recording.can_spawn_viewer()):
         mode = "serve" if serve else "spawn"
         _, url = recording.stream_recording(index, mode, selection, runs,
                                             run_sequences=run_sequences,
-                                            polygons=not no_polygons, robot_model=robot_model)
+                                            polygons=not no_polygons, robot_model=robot_model,
+                                            layouts=layouts)
+        _echo_comparisons(layouts, len(runs))
         if url is None:
             click.echo("sent to the rerun viewer", err=True)
             return
@@ -86,6 +93,23 @@ def view(index: Path | str, runs: tuple[Path | str, ...], save: Path | None, spa
     names = [as_path(r).name for r in runs] if run_sequences else []
     out = save if save is not None else Path(recording.default_rrd_name(selection, names))
     path = recording.write_recording(index, out, selection, runs, run_sequences=run_sequences,
-                                     polygons=not no_polygons, robot_model=robot_model)
+                                     polygons=not no_polygons, robot_model=robot_model,
+                                     layouts=layouts)
     size_mib = path.stat().st_size / 2**20
     click.echo(f"wrote {path} ({size_mib:.1f} MiB); open it with `rerun {path}`")
+    _echo_comparisons(layouts, len(runs))
+
+
+def _echo_comparisons(layouts: list[SequenceLayout], num_runs: int) -> None:
+    """With two or more runs: the comparison of each later run with the first (totals and
+    the top 5 frames by |dJ| over the recording), on stdout."""
+    if num_runs < 2:
+        return
+    from ivos_bench.viz.compare import format_summaries
+
+    summaries = [c.summary for lay in layouts for c in lay.comparisons]
+    if not summaries:
+        click.echo("compared runs: no sequence is scored by the first run and another")
+        return
+    for line in format_summaries(summaries, k=5):
+        click.echo(line)

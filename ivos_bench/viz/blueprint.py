@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ivos_bench.viz.compare_log import ComparisonLayout, comparison_rows
 from ivos_bench.viz.log import entity_path
 
 
@@ -110,6 +111,8 @@ class SequenceLayout:
     legend: bool = False
     robot_3d: str | None = None  # the robot model of the arm drawn in 3D, None: no arm
     runs: list[RunLayout] = field(default_factory=list)
+    #: runs compared (each later run against the first), ivos_bench.viz.compare_log
+    comparisons: list[ComparisonLayout] = field(default_factory=list)
 
     @property
     def paths(self) -> Paths:
@@ -152,6 +155,7 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
         rows.append(rrb.Horizontal(*[
             rrb.TimeSeriesView(name=metric, origin=p.score(metric))
             for metric in ("J", "F", "IoU")]))
+    rows.extend(comparison_rows(p.root, layout.comparisons))
     if layout.robot:
         arm: list[rrb.View] = [rrb.Spatial3DView(
             name=f"robot arm ({layout.robot_3d})", origin=p.robot_3d(),

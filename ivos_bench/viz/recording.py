@@ -102,7 +102,8 @@ def _open(index: Any) -> Any:
 def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection: Any = None,
                     runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
                     polygons: bool = True, batch: int = DEFAULT_BATCH,
-                    robot_model: str | RobotModel = DEFAULT_MODEL) -> Path:
+                    robot_model: str | RobotModel = DEFAULT_MODEL,
+                    layouts: list[SequenceLayout] | None = None) -> Path:
     """Write one .rrd of the selected sequences with ground truth and the runs' layers.
 
     ``index_path`` is an index folder (or an opened index); ``selection`` a
@@ -112,7 +113,9 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
     teaching video with the pseudo-labels and every video it was evaluated on, tasks
     included); ``robot_model`` names the arm drawn in 3D for robot task sequences
     (default the LBR iiwa 14 R820 of IVOS). The file is written atomically
-    (a temporary sibling renamed into place). Returns the path written.
+    (a temporary sibling renamed into place). Returns the path written; ``layouts``, when
+    given, gets what was logged of each sequence appended (its ``comparisons`` carry the
+    runs' comparison summaries).
     """
     out = Path(out_rrd)
     resolve_model(robot_model)
@@ -129,8 +132,8 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
                             file=out) from exc
         try:
             rec.save(str(tmp))
-            log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
-                          robot_model=robot_model)
+            logged = log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
+                                   robot_model=robot_model)
             rec.flush()
             rec.disconnect()
             if tmp.stat().st_size == 0:  # the file sink reports its failures only in its log
@@ -139,6 +142,8 @@ def write_recording(index_path: str | Path | Any, out_rrd: str | Path, selection
             with contextlib.suppress(Exception):
                 rec.disconnect()
             raise
+    if layouts is not None:
+        layouts.extend(logged)
     return out
 
 
@@ -179,12 +184,14 @@ def check_listening(url: str, timeout: float = 2.0) -> None:
 def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = None,
                      runs: Iterable[Run | str | Path] = (), *, run_sequences: bool = False,
                      polygons: bool = True, batch: int = DEFAULT_BATCH,
-                     robot_model: str | RobotModel = DEFAULT_MODEL, url: str | None = None
+                     robot_model: str | RobotModel = DEFAULT_MODEL, url: str | None = None,
+                     layouts: list[SequenceLayout] | None = None
                      ) -> tuple[rr.RecordingStream, str | None]:
     """Log to a live viewer: ``mode`` ``spawn`` (start a native viewer), ``serve`` (a
     gRPC server in this process; returns its URL) or ``connect`` (to the viewer at
     ``url``, default :data:`DEFAULT_CONNECT_URL`; IvosError when none listens there; the
-    data is sent when this returns). The caller keeps the process alive while serving."""
+    data is sent when this returns). The caller keeps the process alive while serving.
+    ``layouts`` as in :func:`write_recording`."""
     resolve_model(robot_model)
     if mode == "connect":
         check_listening(url or DEFAULT_CONNECT_URL)
@@ -206,9 +213,11 @@ def stream_recording(index_path: str | Path | Any, mode: str, selection: Any = N
         rec.connect_grpc(url or DEFAULT_CONNECT_URL)
     else:
         raise IvosError(f"unknown viewer mode {mode!r} (spawn, serve or connect)")
-    log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
-                  robot_model=robot_model)
+    logged = log_recording(rec, idx, ids, run_list, polygons=polygons, batch=batch,
+                           robot_model=robot_model)
     rec.flush()
     if mode == "connect":
         rec.disconnect()  # the data is sent (flushed); the viewer keeps the recording
+    if layouts is not None:
+        layouts.extend(logged)
     return rec, served

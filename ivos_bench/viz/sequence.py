@@ -30,6 +30,7 @@ from ivos_bench.trajectory.kinematics import DEFAULT_MODEL, RobotModel
 from ivos_bench.viz import classes as C
 from ivos_bench.viz import overlays
 from ivos_bench.viz.blueprint import Paths, RunLayout, SequenceLayout, paths
+from ivos_bench.viz.compare_log import log_comparisons
 from ivos_bench.viz.log import (
     DEFAULT_BATCH,
     SequenceTimeline,
@@ -323,8 +324,10 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
 
     Logs the frames (JPEG), the ground truth of annotated frames, the VIA polygons, robot
     trajectories where the index has them (joint plots, and the arm of ``robot_model`` in
-    3D, :mod:`ivos_bench.viz.robot_3d`), and per run: predictions, saved probabilities,
-    pseudo-labels (on the teaching sequence) and per-frame scores. Returns what was
+    3D, :mod:`ivos_bench.viz.robot_3d`), and per run: predictions (fill, outline and, on
+    annotated frames, errors), saved probabilities, pseudo-labels (on the teaching
+    sequence) and per-frame scores; with two or more runs scored on it, each later run
+    compared with the first (:mod:`ivos_bench.viz.compare_log`); a legend. Returns what was
     logged, for :func:`ivos_bench.viz.make_blueprint`.
     """
     seq = _one_row(idx.sequences(sequence=sequence_id), sequence_id)
@@ -378,13 +381,17 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
     if layout.robot:
         layout.robot_3d = log_arm_table(rec, p, trajectories, robot_model)
     frame_of = {str(n): int(f) for n, f in zip(frames["name"], frames["frame_index"], strict=True)}
+    loaded: list[Run] = []
     for r in runs:
         run = r if isinstance(r, Run) else load_run(r)
         check_run_matches(idx, run)
+        loaded.append(run)
         run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, gt_of,
                               batch)
         if run_layout is not None:
             layout.runs.append(run_layout)
+    layout.comparisons = log_comparisons(rec, p.root, timeline, loaded, sequence_id, frame_of,
+                                         batch=batch)
     if layout.ground_truth or layout.runs:
         overlays.log_legend(rec, p.legend, overlays.legend_rows(
             table, objects.legend_class_ids(),
