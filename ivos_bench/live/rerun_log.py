@@ -31,12 +31,14 @@ from ivos_bench.atomic import atomic_path
 from ivos_bench.errors import IvosError
 from ivos_bench.live.source import Frame
 from ivos_bench.viz import classes as C
+from ivos_bench.viz import overlays
 from ivos_bench.viz.log import log_annotation_context
 from ivos_bench.viz.recording import APPLICATION_ID, can_spawn_viewer
 
 ROOT = "/live"
 IMAGE, PSEUDO, PREDICTION, PROBABILITY = (f"{ROOT}/image", f"{ROOT}/pseudo_labels",
                                           f"{ROOT}/prediction", f"{ROOT}/probability")
+PREDICTION_OUTLINE = f"{ROOT}/prediction_outline"
 LATENCY, THROUGHPUT, DROPPED, QUEUED = (f"{ROOT}/stats/latency_ms",
                                         f"{ROOT}/stats/throughput_fps",
                                         f"{ROOT}/stats/dropped", f"{ROOT}/stats/queued")
@@ -51,7 +53,8 @@ def live_blueprint() -> rrb.Blueprint:
     images = rrb.Horizontal(
         rrb.Spatial2DView(name="camera (teaching: pseudo-labels)", origin=ROOT,
                           contents=[IMAGE, PSEUDO]),
-        rrb.Spatial2DView(name="prediction", origin=ROOT, contents=[IMAGE, PREDICTION]),
+        rrb.Spatial2DView(name="prediction", origin=ROOT,
+                          contents=[IMAGE, PREDICTION, PREDICTION_OUTLINE]),
         rrb.Spatial2DView(name="probability", origin=ROOT, contents=[PROBABILITY]))
     series = rrb.Horizontal(
         rrb.TimeSeriesView(name="latency [ms]", origin=LATENCY),
@@ -60,7 +63,8 @@ def live_blueprint() -> rrb.Blueprint:
                            contents=[DROPPED, QUEUED]),
         rrb.TextLogView(name="events", origin=EVENTS))
     return rrb.Blueprint(rrb.Vertical(images, series, row_shares=[2.0, 1.0], name="live"),
-                         rrb.TimePanel(timeline="frame"), collapse_panels=False)
+                         rrb.BlueprintPanel(state="hidden"), rrb.SelectionPanel(state="hidden"),
+                         rrb.TimePanel(timeline="frame", state="collapsed"))
 
 
 class LiveLog:
@@ -73,6 +77,9 @@ class LiveLog:
                    if c.id in (C.BACKGROUND, C.VOID, C.PSEUDO_NEGATIVE, C.PSEUDO_POSITIVE,
                                C.FOREGROUND)]
         log_annotation_context(rec, ROOT, classes)
+        overlays.log_segmentation_style(rec, PREDICTION, "prediction")
+        overlays.log_outline_style(rec, PREDICTION_OUTLINE)
+        overlays.log_segmentation_style(rec, PSEUDO, "pseudo_labels")
         rec.send_blueprint(live_blueprint())
 
     def _at(self, frame: Frame) -> None:
@@ -87,6 +94,7 @@ class LiveLog:
         self.rec.log(QUEUED, rr.Scalars(float(queued)))
         if phase != "segment":  # no stale prediction while teaching
             self.rec.log(PREDICTION, rr.Clear(recursive=False))
+            self.rec.log(PREDICTION_OUTLINE, rr.Clear(recursive=False))
             self.rec.log(PROBABILITY, rr.Clear(recursive=False))
 
     def result(self, frame: Frame, q: np.ndarray, fg: np.ndarray, latency_s: float,
@@ -94,7 +102,11 @@ class LiveLog:
         """A segmented frame's probability (uint8 0..255), foreground and timings."""
         self._at(frame)
         self.rec.log(PROBABILITY, rr.Image(np.ascontiguousarray(q), color_model="L"))
-        self.rec.log(PREDICTION, rr.SegmentationImage(fg.astype(np.uint8) * np.uint8(C.FOREGROUND)))
+        mask = fg.astype(np.uint8) * np.uint8(C.FOREGROUND)
+        self.rec.log(PREDICTION, rr.SegmentationImage(mask))
+        outline = overlays.outline_polygons(mask)
+        self.rec.log(PREDICTION_OUTLINE, rr.LineStrips2D([o.strip() for o in outline],
+                                                         class_ids=[o.class_id for o in outline]))
         self.rec.log(LATENCY, rr.Scalars(1000.0 * latency_s))
         self.rec.log(THROUGHPUT, rr.Scalars(float(throughput)))
 

@@ -9,6 +9,7 @@ sequence when there are several). Entity paths are built by :func:`paths`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import rerun as rr
@@ -145,11 +146,13 @@ def sequence_view(layout: SequenceLayout) -> rrb.Container:
         if r.soft_pseudo_labels:
             images.append(rrb.Spatial2DView(name=f"{r.name}: soft pseudo-labels", origin=p.root,
                                             contents=[f"{p.soft_pseudo_labels(r.name)}/**"]))
-    if layout.legend:
-        images.append(rrb.Spatial2DView(name="legend", origin=p.legend, contents=[p.legend]))
     # More than three views read better as a grid than as one thin row.
-    top: rrb.Container = (rrb.Horizontal(*images) if len(images) <= 3
-                          else rrb.Grid(*images, grid_columns=(len(images) + 1) // 2))
+    top: rrb.Container = (rrb.Horizontal(*images) if len(images) <= 3 else
+                          rrb.Grid(*images, grid_columns=max(2, math.ceil(math.sqrt(len(images))))))
+    if layout.legend:  # a narrow column at the right of the image views
+        top = rrb.Horizontal(top, rrb.Spatial2DView(name="legend", origin=p.legend,
+                                                    contents=[p.legend]),
+                             column_shares=[5.0, 1.0])
     rows: list[rrb.Container | rrb.View] = [top]
     if any(r.scores for r in layout.runs):
         rows.append(rrb.Horizontal(*[

@@ -27,6 +27,7 @@ from ivos_bench.errors import IvosError
 from ivos_bench.masks import read_label_png
 from ivos_bench.storage import AnyPath
 from ivos_bench.viz import classes as C
+from ivos_bench.viz import overlays
 from ivos_bench.viz.compare import (
     CompareSummary,
     Comparison,
@@ -115,8 +116,11 @@ def log_disagreement(rec: rr.RecordingStream, root: str, timeline: SequenceTimel
                 raise IvosError(f"{exc.message} (the prediction of {run_b.name} is {fb})",
                                 file=fa) from exc
     entity = f"{pair_root(root, run_a.name, run_b.name)}/disagreement"
-    return log_segmentations(rec, entity, timeline, [frame_of[n] for n in names], maps(),
-                             batch=batch)
+    n = log_segmentations(rec, entity, timeline, [frame_of[n] for n in names], maps(),
+                          batch=batch)
+    overlays.log_layer_classes(rec, entity, C.ONLY_A, C.ONLY_B)
+    overlays.log_segmentation_style(rec, entity, "errors")
+    return n
 
 
 def log_comparisons(rec: rr.RecordingStream, root: str, timeline: SequenceTimeline,

@@ -61,14 +61,24 @@ def log_outline_style(rec: rr.RecordingStream, entity: str, layer: str = "outlin
             static=True)
 
 
-def error_classes() -> list[C.ClassInfo]:
-    """The annotation context of an errors layer: background and the three error classes.
+def layer_classes(*ids: int) -> list[C.ClassInfo]:
+    """A small annotation context of fixed classes (background always included), for a
+    layer that draws only these ids: the errors (``CORRECT, FALSE_POSITIVE,
+    FALSE_NEGATIVE``), two runs' disagreement (``ONLY_A, ONLY_B``).
 
-    An errors layer gets a context of its own at its entity: with the sequence's context
-    (hundreds of ids) the rerun 0.41 viewer drew these small ids in other classes'
-    colours when a ground-truth map was in the same view (seen in its screenshots)."""
-    keep = (C.BACKGROUND, C.CORRECT, C.FALSE_POSITIVE, C.FALSE_NEGATIVE)
+    Such a layer gets a context of its own at its entity: under the sequence's context
+    (hundreds of ids) the rerun 0.41 viewer drew these small ids in other classes' colours
+    when a ground-truth map was in the same view (seen in its screenshots; the screenshot
+    tests check the colours)."""
+    keep = {C.BACKGROUND, *ids}
     return [c for c in C.fixed_classes() if c.id in keep]
+
+
+def log_layer_classes(rec: rr.RecordingStream, entity: str, *ids: int) -> None:
+    """Log :func:`layer_classes` (static) at ``entity``."""
+    rec.log(entity, rr.AnnotationContext([
+        rr.AnnotationInfo(id=c.id, label=c.label, color=c.color) for c in layer_classes(*ids)]),
+        static=True)
 
 
 def error_map(ground_truth: np.ndarray, prediction: np.ndarray,

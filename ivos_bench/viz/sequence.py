@@ -251,7 +251,7 @@ def _log_predictions(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeli
     if error_frames:
         log_gap_clears(rec, errors, timeline, error_frames)
         overlays.log_segmentation_style(rec, errors, "errors")
-        log_annotation_context(rec, errors, overlays.error_classes())
+        overlays.log_layer_classes(rec, errors, C.CORRECT, C.FALSE_POSITIVE, C.FALSE_NEGATIVE)
     return bool(error_frames)
 
 

@@ -179,10 +179,12 @@ def test_blueprint_lays_out_image_views_and_time_series(world: World, tmp_path: 
     assert type(root).__name__ == "Tabs"
     task_view = next(iter(root.contents))
     images, scores, robot = task_view.contents
-    names = [str(v.name) for v in images.contents]
+    views, legend = images.contents  # the image views, then the legend in a narrow column
+    assert str(legend.name) == "legend"
+    names = [str(v.name) for v in views.contents]
     assert names == ["ground truth", f"{RUN}: prediction", f"{RUN}: errors",
-                     f"{RUN}: probability bottle3", "legend"]
-    prediction = list(images.contents)[1]
+                     f"{RUN}: probability bottle3"]
+    prediction = list(views.contents)[1]
     assert {str(c) for c in prediction.contents} >= {
         f"{paths(TASK).prediction(RUN)}", f"{paths(TASK).prediction_outline(RUN)}"}
     assert [str(v.name) for v in scores.contents] == ["J", "F", "IoU"]
