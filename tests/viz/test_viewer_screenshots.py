@@ -81,8 +81,13 @@ def class_map(rows: Any, entity: str, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def colours(rows: Any, entity: str) -> dict[int, tuple[int, int, int]]:
-    """Class id -> RGB of the annotation context logged at ``entity``."""
-    (ctx,) = rows[entity].values("AnnotationContext:context")
+    """Class id -> RGB of the annotation context that applies at ``entity``: the one logged
+    there or at its nearest ancestor, as the viewer looks it up."""
+    path = entity
+    while path and not (path in rows and rows[path].values("AnnotationContext:context")):
+        path = path.rsplit("/", 1)[0]
+    assert path, f"no annotation context applies at {entity}"
+    (ctx,) = rows[path].values("AnnotationContext:context")
     out = {}
     for entry in ctx[0] if isinstance(ctx[0], list) else ctx:
         rgba = int(entry["class_description"]["info"]["color"])
