@@ -165,9 +165,10 @@ def render_legend(rows: Sequence[LegendRow]) -> np.ndarray:
 
 def legend_rows(table: Sequence[C.ClassInfo], object_ids: Sequence[int], *,
                 predictions: bool, errors: bool, pseudo_labels: bool,
-                void: bool) -> list[LegendRow]:
+                void: bool, disagreements: Sequence[tuple[str, str]] = ()) -> list[LegendRow]:
     """The legend of one sequence: its annotated objects (``object_ids`` are class ids, in
-    their order), then the layers that were logged."""
+    their order), then the layers that were logged; ``disagreements`` are the (A, B) run
+    names of the disagreement layers, so their colours are named after the runs."""
     by_id = {c.id: c for c in table}
     rows = [LegendRow("ground truth / prediction")]
     seen: set[int] = set()
@@ -189,6 +190,10 @@ def legend_rows(table: Sequence[C.ClassInfo], object_ids: Sequence[int], *,
                  LegendRow("positive", by_id[C.PSEUDO_POSITIVE].color),
                  LegendRow("negative", by_id[C.PSEUDO_NEGATIVE].color),
                  LegendRow("ignored", by_id[C.VOID].color)]
+    for run_a, run_b in disagreements:
+        rows += [LegendRow(f"{run_a} vs {run_b}"),
+                 LegendRow(f"only {run_a}", by_id[C.ONLY_A].color),
+                 LegendRow(f"only {run_b}", by_id[C.ONLY_B].color)]
     return rows
 
 

@@ -397,7 +397,8 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
             table, objects.legend_class_ids(),
             predictions=any(r.prediction for r in layout.runs),
             errors=any(r.errors for r in layout.runs),
-            pseudo_labels=any(r.pseudo_labels for r in layout.runs), void=void_seen))
+            pseudo_labels=any(r.pseudo_labels for r in layout.runs), void=void_seen,
+            disagreements=[(c.run_a, c.run_b) for c in layout.comparisons if c.disagreement]))
         layout.legend = True
     return layout
 

@@ -15,7 +15,7 @@ import rerun as rr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
-from viz_fixtures import TASK, TEACH, World, blob, read_rrd
+from viz_fixtures import TASK, TEACH, World, blob, blueprint_views, read_rrd
 
 from ivos_bench import cli
 from ivos_bench.errors import IvosError
@@ -305,17 +305,7 @@ def test_one_object_compared_has_only_the_frame_series(two_runs: tuple,
 
 
 def _views(path: Path) -> set[tuple[str, str]]:
-    from rerun.chunk import RrdReader
-
-    reader = RrdReader(path)
-    views = set()
-    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
-        rb = chunk.to_record_batch()
-        if "ViewBlueprint:display_name" in rb.schema.names:
-            kinds = rb.column("ViewBlueprint:class_identifier").to_pylist()
-            names = rb.column("ViewBlueprint:display_name").to_pylist()
-            views |= {(k[0], n[0]) for k, n in zip(kinds, names, strict=True) if k and n}
-    return views
+    return blueprint_views(path)
 
 
 def test_blueprint_has_a_comparison_row_only_with_two_runs(two_runs: tuple,

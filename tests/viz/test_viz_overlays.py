@@ -7,14 +7,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import rerun as rr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-from viz_fixtures import TASK, TEACH, World, blob, read_rrd
+from viz_fixtures import TASK, World, blob, log_task_and_teaching, read_rrd
 
 from ivos_bench.viz import classes as C
-from ivos_bench.viz import load_run, log_sequence
+from ivos_bench.viz import load_run
 from ivos_bench.viz.blueprint import paths
 from ivos_bench.viz.overlays import (
     LAYER_STYLES,
@@ -97,6 +96,10 @@ def test_legend_lists_objects_then_the_layers_logged() -> None:
     texts = [r.text for r in rows]
     assert texts[1:3] == ["bottle1", "human"]
     assert "false positive" in texts and "positive" not in texts and "void (not scored)" in texts
+    pair = legend_rows(table, [], predictions=False, errors=False, pseudo_labels=False,
+                       void=False, disagreements=[("motion", "mine")])
+    assert [r.text for r in pair][1:] == ["motion vs mine", "only motion", "only mine"]
+    assert pair[2].color == {c.id: c.color for c in table}[C.ONLY_A]
     img = render_legend(rows)
     assert img.shape == (12 + 26 * len(rows), 300, 3) and img.dtype == np.uint8
     red = {c.id: c.color for c in table}[C.FALSE_POSITIVE]
@@ -105,12 +108,8 @@ def test_legend_lists_objects_then_the_layers_logged() -> None:
 
 def test_recording_carries_errors_outlines_styles_and_legend(world: World,
                                                             tmp_path: Path) -> None:
-    rec = rr.RecordingStream("t", recording_id="t", send_properties=False)
-    rec.save(tmp_path / "o.rrd")
+    layout, teach = log_task_and_teaching(world, tmp_path / "o.rrd")
     run = load_run(world.run_dir)
-    layout = log_sequence(rec, world.index, TASK, [run])
-    teach = log_sequence(rec, world.index, TEACH, [run])
-    rec.disconnect()
     rows, _, _ = read_rrd(tmp_path / "o.rrd")
     p = paths(TASK)
     (r,) = layout.runs

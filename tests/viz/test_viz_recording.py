@@ -10,12 +10,12 @@ import cv2
 import numpy as np
 import pytest
 import rerun as rr
-from viz_fixtures import TASK, TEACH, World, blob, read_rrd
+from viz_fixtures import TASK, TEACH, World, blob, log_task_and_teaching, read_rrd
 
 from ivos_bench import cli
 from ivos_bench.errors import IvosError
 from ivos_bench.viz import classes as C
-from ivos_bench.viz import default_rrd_name, load_run, log_sequence, make_blueprint, write_recording
+from ivos_bench.viz import default_rrd_name, make_blueprint, write_recording
 from ivos_bench.viz.blueprint import paths
 from ivos_bench.viz.recording import selection_slug
 
@@ -165,12 +165,7 @@ def test_recording_has_a_blueprint_and_a_stable_recording_id(recorded: tuple,
 
 
 def test_blueprint_lays_out_image_views_and_time_series(world: World, tmp_path: Path) -> None:
-    rec = rr.RecordingStream("t", recording_id="t", send_properties=False)
-    rec.save(tmp_path / "bp.rrd")
-    run = load_run(world.run_dir)
-    lay_task = log_sequence(rec, world.index, TASK, [run])
-    lay_teach = log_sequence(rec, world.index, TEACH, [run])
-    rec.disconnect()
+    lay_task, lay_teach = log_task_and_teaching(world, tmp_path / "bp.rrd")
     assert lay_task.robot and lay_task.ground_truth and not lay_task.polygons
     assert [(r.name, r.prediction, r.probabilities, r.scores, r.pseudo_labels)
             for r in lay_task.runs] == [(RUN, True, ["bottle3"], True, False)]

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 import rerun as rr
 from click.testing import CliRunner
-from viz_fixtures import TASK, TEACH, World, read_rrd
+from viz_fixtures import TASK, TEACH, World, blueprint_views, read_rrd
 
 from ivos_bench import cli
 from ivos_bench.errors import IvosError
@@ -141,17 +141,8 @@ def test_a_sequence_without_trajectories_has_no_arm_and_no_3d_view(world: World,
 
 
 def test_the_blueprint_in_the_file_has_the_3d_view(arm_rrd: tuple) -> None:
-    from rerun.chunk import RrdReader
-
     _, _, out = arm_rrd
-    reader = RrdReader(out)
-    views = set()
-    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
-        rb = chunk.to_record_batch()
-        if "ViewBlueprint:display_name" in rb.schema.names:
-            kinds = rb.column("ViewBlueprint:class_identifier").to_pylist()
-            names = rb.column("ViewBlueprint:display_name").to_pylist()
-            views |= {(k[0], n[0]) for k, n in zip(kinds, names, strict=True) if k and n}
+    views = blueprint_views(out)
     assert ("3D", "robot arm (KUKA LBR iiwa 14 R820)") in views
 
 

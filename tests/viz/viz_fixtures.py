@@ -257,3 +257,34 @@ def world(tmp_path: Path) -> World:
              F_recall=0.5) for i in (1, 2)
     ]).to_parquet(run / "scores.parquet")
     return World(index, run, root, jpegs)
+
+
+def blueprint_views(path: Path) -> set[tuple[str, str]]:
+    """(view kind, display name) of every view in the first blueprint of an .rrd file."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    views = set()
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:display_name" in rb.schema.names:
+            kinds = rb.column("ViewBlueprint:class_identifier").to_pylist()
+            names = rb.column("ViewBlueprint:display_name").to_pylist()
+            views |= {(k[0], n[0]) for k, n in zip(kinds, names, strict=True) if k and n}
+    return views
+
+
+def log_task_and_teaching(world: World, out: Path) -> tuple[Any, Any]:
+    """Log the world's task and teaching sequences with its run into ``out``; returns
+    their ``SequenceLayout`` s."""
+    import rerun as rr
+
+    from ivos_bench.viz import load_run, log_sequence
+
+    rec = rr.RecordingStream("t", recording_id="t", send_properties=False)
+    rec.save(out)
+    run = load_run(world.run_dir)
+    layouts = (log_sequence(rec, world.index, TASK, [run]),
+               log_sequence(rec, world.index, TEACH, [run]))
+    rec.disconnect()
+    return layouts
