@@ -170,7 +170,9 @@ def test_both_inflaters_give_the_same_label_maps(inflater: str, arr: np.ndarray,
         mp.setattr("ivos_bench.png.INFLATER", chosen)
         got = fast_decode(png)
         broken = fast_decode(_with_idat(png, b"\x78\x9c\xff\xff" + bytes(8)))
-        cut = fast_decode(_with_idat(png, stdlib_zlib.compress(bytes(3))))  # too few bytes
+        # one byte short of the image's rows (a filter byte and a byte per pixel each)
+        needed = arr.shape[0] * (1 + arr.shape[1])
+        cut = fast_decode(_with_idat(png, stdlib_zlib.compress(bytes(needed - 1))))
     assert got is not None
     np.testing.assert_array_equal(got, arr)
     assert broken is None and cut is None
