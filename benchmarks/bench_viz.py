@@ -23,6 +23,8 @@ import numpy as np
 import pandas as pd
 from PIL import Image
 
+from ivos_bench.run_folder import RUN_SCHEMA, RUN_SCHEMA_VERSION
+
 H, W = 480, 640
 
 
@@ -65,7 +67,8 @@ def make_dataset(root: Path, n: int, noise: float, seed: int = 0) -> None:
 
 def make_run(idx: object, run: Path, seq: str) -> None:
     run.mkdir()
-    (run / "run.json").write_text(json.dumps({"schema": "ivos-bench-run", "units": []}))
+    (run / "run.json").write_text(json.dumps({"schema": RUN_SCHEMA,
+                                             "schema_version": RUN_SCHEMA_VERSION, "units": []}))
     frames = idx.frames(sequence=seq)  # type: ignore[attr-defined]
     rows = []
     for fi, name in zip(frames["frame_index"], frames["name"], strict=True):

@@ -81,9 +81,20 @@ def log_layer_classes(rec: rr.RecordingStream, entity: str, *ids: int) -> None:
         static=True)
 
 
+def _member(values: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """``np.isin(values, ids)``; a few ids (the usual one to three objects) are compared
+    one by one, which is several times faster on a frame."""
+    if ids.size > 4:
+        return np.isin(values, ids)
+    out = np.zeros(values.shape, bool)
+    for i in ids.tolist():  # a Python int keeps the comparison in the map's own dtype
+        out |= values == i
+    return out
+
+
 def error_map(ground_truth: np.ndarray, prediction: np.ndarray,
               targets: Iterable[int]) -> np.ndarray:
-    """A run's errors on one frame, as a uint16 class map.
+    """A run's errors on one frame, as a uint8 class map (its classes are all < 256).
 
     ``ground_truth`` holds the index's object ids (255 void), ``prediction`` the run's
     object ids (docs/runs.md), both (H, W). Only ``targets`` (the objects the run was
@@ -97,33 +108,38 @@ def error_map(ground_truth: np.ndarray, prediction: np.ndarray,
     if gt.shape != pred.shape or gt.ndim != 2:
         raise ValueError(f"ground truth {gt.shape} and prediction {pred.shape} differ")
     ids = np.fromiter((int(t) for t in targets), dtype=np.int64)
-    gt_target = np.isin(gt, ids)
     same = gt == pred
-    out = np.zeros(gt.shape, dtype=np.uint16)
+    gt_target = _member(gt, ids)
+    out = np.zeros(gt.shape, dtype=np.uint8)
+    out[gt_target] = C.FALSE_NEGATIVE
     out[gt_target & same] = C.CORRECT
-    out[gt_target & ~same] = C.FALSE_NEGATIVE
-    out[np.isin(pred, ids) & ~same & (gt != VOID_VALUE)] = C.FALSE_POSITIVE
+    out[_member(pred, ids) & ~same & (gt != VOID_VALUE)] = C.FALSE_POSITIVE
     return out
 
 
-def outline_polygons(class_map: np.ndarray, labels: dict[int, str] | None = None,
-                     *, min_points: int = 3) -> list[Polygon]:
-    """The outer outlines (and holes) of each non-background class of ``class_map``: one
-    closed :class:`~ivos_bench.viz.log.Polygon` per contour, vertices at pixel centres
-    (x + 0.5, y + 0.5, rerun's pixel coordinates), labelled from ``labels``."""
+def outline_polygons(label_map: np.ndarray, class_of: np.ndarray | None = None,
+                     labels: dict[int, str] | None = None, *,
+                     min_points: int = 3) -> list[Polygon]:
+    """The outlines (outer and holes) of each non-zero value of ``label_map``: one closed
+    :class:`~ivos_bench.viz.log.Polygon` per contour, vertices at pixel centres (x + 0.5,
+    y + 0.5, rerun's pixel coordinates). A value's class id is ``class_of[value]`` (a
+    look-up table), else the value itself; its label ``labels[class id]``."""
     import cv2
 
+    m = np.asarray(label_map)
+    present = (np.flatnonzero(np.bincount(m.ravel(), minlength=256)) if m.dtype == np.uint8
+               else np.unique(m))
     out: list[Polygon] = []
-    m = np.asarray(class_map)
-    for cid in np.unique(m):
-        if cid == C.BACKGROUND:
+    for value in present:
+        cid = int(class_of[value]) if class_of is not None else int(value)
+        if value == 0 or cid == C.BACKGROUND:
             continue
-        mask = (m == cid).astype(np.uint8)
+        mask = (m == value).astype(np.uint8)
         contours, _ = cv2.findContours(mask, cv2.RETR_LIST, cv2.CHAIN_APPROX_SIMPLE)
-        label = (labels or {}).get(int(cid), "")
+        label = (labels or {}).get(cid, "")
         for c in contours:
             if len(c) >= min_points:
-                out.append(Polygon(c.reshape(-1, 2).astype(np.float32) + 0.5, label, int(cid)))
+                out.append(Polygon(c.reshape(-1, 2).astype(np.float32) + 0.5, label, cid))
     return out
 
 

@@ -229,9 +229,12 @@ def _log_predictions(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeli
         for f, path in zip(chunk_frames, files[start:start + batch], strict=True):
             v = read_label_png(path)
             single = v.dtype == np.uint8 and not np.any((v != 0) & (v != 255))
-            mapped = _apply_lut(lut_single if single else lut_ids, v, str(path))
+            lut = lut_single if single else lut_ids
+            mapped = _apply_lut(lut, v, str(path))
             maps.append(mapped)
-            polys.append(overlays.outline_polygons(mapped, labels))
+            polys.append(overlays.outline_polygons(v if v.dtype == np.uint8 else mapped,
+                                                   lut if v.dtype == np.uint8 else None,
+                                                   labels))
             gt = gt_of(f)
             if gt is not None and gt.shape == v.shape:
                 ids = np.where(v == 255, only[0], v) if single and len(only) == 1 else v

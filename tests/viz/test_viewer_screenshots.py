@@ -76,8 +76,10 @@ def last_frame(rows: Any, sequence_id: str) -> np.ndarray:
 
 
 def class_map(rows: Any, entity: str, shape: tuple[int, ...]) -> np.ndarray:
+    """The last class map logged at ``entity`` (u8 or u16, by its size)."""
     data = blob(last(rows, entity, "SegmentationImage:buffer"))
-    return np.frombuffer(data, np.uint16).reshape(shape[:2])
+    dtype = np.uint8 if len(data) == shape[0] * shape[1] else np.uint16
+    return np.frombuffer(data, dtype).reshape(shape[:2])
 
 
 def colours(rows: Any, entity: str) -> dict[int, tuple[int, int, int]]:

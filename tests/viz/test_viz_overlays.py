@@ -30,7 +30,7 @@ labels = st.sampled_from([0, 1, 2, 3, VOID_VALUE])
 
 def reference_errors(gt: np.ndarray, pred: np.ndarray, targets: set[int]) -> np.ndarray:
     """The documented rule, pixel by pixel."""
-    out = np.zeros(gt.shape, np.uint16)
+    out = np.zeros(gt.shape, np.uint8)
     for (y, x), g in np.ndenumerate(gt):
         p = pred[y, x]
         if g in targets:
@@ -42,10 +42,13 @@ def reference_errors(gt: np.ndarray, pred: np.ndarray, targets: set[int]) -> np.
 
 @settings(max_examples=150, deadline=None)
 @given(arrays(np.uint8, (6, 7), elements=labels), arrays(np.uint8, (6, 7), elements=labels),
-       st.sets(st.sampled_from([1, 2, 3]), min_size=1))
+       st.sets(st.sampled_from([1, 2, 3]), min_size=1), st.booleans())
 def test_error_map_follows_the_documented_rule(gt: np.ndarray, pred: np.ndarray,
-                                               targets: set[int]) -> None:
-    assert np.array_equal(error_map(gt, pred, targets), reference_errors(gt, pred, targets))
+                                               targets: set[int], wide: bool) -> None:
+    if wide:  # label maps of other integer types take the general path
+        gt, pred = gt.astype(np.int32), pred.astype(np.uint16)
+    got = error_map(gt, pred, targets)
+    assert got.dtype == np.uint8 and np.array_equal(got, reference_errors(gt, pred, targets))
 
 
 def test_error_map_ignores_other_objects_and_void() -> None:
@@ -60,13 +63,20 @@ def test_outlines_trace_each_class_at_pixel_centres() -> None:
     m = np.zeros((20, 30), np.uint16)
     m[2:8, 3:12] = 1301
     m[10:18, 15:25] = C.FOREGROUND
-    polys = outline_polygons(m, {1301: "bottle1"})
+    polys = outline_polygons(m, labels={1301: "bottle1"})
     assert sorted(p.class_id for p in polys) == sorted([1301, C.FOREGROUND])
     for p in polys:
         filled = np.zeros(m.shape, np.uint8)
         cv2.fillPoly(filled, [np.round(p.points - 0.5).astype(np.int32)], 1)
         assert np.array_equal(filled.astype(bool), m == p.class_id)
     assert {p.label for p in polys} == {"bottle1", ""}
+    # uint8 label values through a look-up table give the same outlines
+    values = np.where(m == 1301, 1, np.where(m > 0, 2, 0)).astype(np.uint8)
+    lut = np.zeros(256, np.uint16)
+    lut[1], lut[2] = 1301, C.FOREGROUND
+    same = outline_polygons(values, lut, {1301: "bottle1"})
+    assert sorted((p.class_id, p.label, p.points.tolist()) for p in same) == \
+        sorted((p.class_id, p.label, p.points.tolist()) for p in polys)
 
 
 def test_distractors_are_greyed_and_labelled_in_their_sequence_only() -> None:
@@ -131,7 +141,7 @@ def test_recording_carries_errors_outlines_styles_and_legend(world: World,
     for f, data in zip(err_frames, errors.values("SegmentationImage:buffer"), strict=True):
         truth = world.index.mask(TASK, f)
         predicted = read_label_png(run.prediction_files(TASK)[names[f]])
-        logged = np.frombuffer(blob(data), np.uint16).reshape(truth.shape)
+        logged = np.frombuffer(blob(data), np.uint8).reshape(truth.shape)
         assert np.array_equal(logged, error_map(truth, predicted, targets))
     assert errors.values("SegmentationImage:opacity") == [[LAYER_STYLES["errors"].opacity]]
     assert pred.values("SegmentationImage:opacity") == [
