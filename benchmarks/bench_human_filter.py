@@ -48,7 +48,7 @@ def main() -> None:
                     default=Path(tempfile.gettempdir()) / "ivos-bench-human")
     ap.add_argument("--write", type=Path, help="write the markdown table to this file")
     args = ap.parse_args()
-    from machine import cpu_model
+    from machine import cpu_model, emit
 
     from baselines.motadapt.human import load_human_segmenter
     from baselines.motadapt.human_eval import score_human_segmenter
@@ -76,10 +76,7 @@ def main() -> None:
                          f"{r['precision']:.3f} | {r['recall']:.3f} | {r['iou']:.3f} | "
                          f"{r['ms_per_frame']:.2f} |")
         lines.append("")
-    text = "\n".join(lines)
-    sys.stdout.write(text + "\n")
-    if args.write:
-        args.write.write_text(text + "\n")
+    emit("\n".join(lines), args.write)
 
 
 if __name__ == "__main__":

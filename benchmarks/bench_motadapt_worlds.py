@@ -72,7 +72,7 @@ def main() -> None:
                     default=Path(tempfile.gettempdir()) / "ivos-bench-worlds")
     ap.add_argument("--write", type=Path)
     args = ap.parse_args()
-    from machine import cpu_model
+    from machine import cpu_model, emit
 
     seeds = [int(s) for s in args.seeds.split(",")]
     segmenters = args.segmenters.split(",")
@@ -112,10 +112,7 @@ def main() -> None:
         lines.append(f"| {world} | {m(md2, 'scale') - m('baseline', 'scale'):+.1f} | "
                      f"{m(md2, 'scale') - m(md1, 'scale'):+.1f} | "
                      f"{m(md2, 'rotation') - m(md1, 'rotation'):+.1f} |")
-    text = "\n".join(lines)
-    sys.stdout.write(text + "\n")
-    if args.write:
-        args.write.write_text(text + "\n")
+    emit("\n".join(lines), args.write)
 
 
 if __name__ == "__main__":

@@ -15,3 +15,12 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or "unknown"
+
+
+def emit(text: str, write: Path | None = None) -> None:
+    """Print a result table (markdown) and, with ``write``, save it there too."""
+    import sys
+
+    sys.stdout.write(text + "\n")
+    if write is not None:
+        write.write_text(text + "\n")
