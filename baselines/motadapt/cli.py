@@ -33,10 +33,16 @@ import click
                    "1 is fastest on a shared machine).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=100,
               show_default=True, help="Steps between checkpoints.")
+@click.option("--augment", type=click.Choice(["basic", "variety"]), default="basic",
+              show_default=True,
+              help="basic: random crops, mirroring and brightness (the bundled weights); "
+                   "variety: those, then white balance, exposure, gamma, blur, sensor noise, "
+                   "JPEG compression and (students) natural-texture backgrounds "
+                   "(docs/motadapt.md).")
 @click.option("--resume", is_flag=True, help="Continue from OUT.ckpt.")
 def train(network: str, data: str, out: str, config: str, steps: int, seed: int, batch: int,
           lr: float, max_side: int, crop: int, threads: int, checkpoint_every: int,
-          resume: bool) -> None:
+          augment: str, resume: bool) -> None:
     """Train a fresh NETWORK (teacher or student) of --config on the index --data: every
     annotated frame is a sample (foreground = any object, void ignored)."""
     from baselines.motadapt.train import TrainSettings
@@ -45,7 +51,8 @@ def train(network: str, data: str, out: str, config: str, steps: int, seed: int,
 
     idx = open_index(data)
     settings = TrainSettings(steps=steps, seed=seed, batch=batch, lr=lr, max_side=max_side,
-                             crop=crop, checkpoint_every=checkpoint_every, threads=threads)
+                             crop=crop, checkpoint_every=checkpoint_every, threads=threads,
+                             augment=augment)
     fingerprint = getattr(getattr(idx, "info", None), "fingerprint", None)
     losses = run_training(network, idx, out, config=config, settings=settings, resume=resume,
                           fingerprint=fingerprint)

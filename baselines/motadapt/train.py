@@ -24,12 +24,14 @@ import torch
 from baselines.motadapt.flow import dis_flow, flow_to_color
 from baselines.motadapt.losses import IGNORE, bootstrapped_ce
 from baselines.motadapt.nets import build, preset
+from baselines.motadapt.variety import vary
 from baselines.motadapt.weights import save_weights
 from ivos_bench.atomic import write_bytes
 from ivos_bench.errors import InputUnreadable, IvosError
 from ivos_bench.progress import progress_bar
 
 KINDS = ("student", "teacher")
+AUGMENTS = ("basic", "variety")
 
 
 class IndexLike(Protocol):
@@ -54,7 +56,9 @@ class Sample:
 @dataclass(frozen=True)
 class TrainSettings:
     """Optimisation settings: steps, seed, batch size, Adam ``lr``, training long side
-    ``max_side`` (px), crop size (px, square cap), checkpoint period (steps), threads."""
+    ``max_side`` (px), crop size (px, square cap), checkpoint period (steps), threads;
+    ``augment``: ``basic`` (crop, mirror, brightness) or ``variety`` (those, then
+    :mod:`baselines.motadapt.variety`)."""
 
     steps: int = 2000
     seed: int = 0
@@ -65,6 +69,7 @@ class TrainSettings:
     checkpoint_every: int = 100
     threads: int = 1
     flow_preset: str = "fast"
+    augment: str = "basic"
 
 
 def _fit(img: np.ndarray, max_side: int, interp: int) -> np.ndarray:
@@ -121,6 +126,9 @@ def _batch(samples: list[Sample], rng: np.random.Generator, settings: TrainSetti
     h = min(min(s.image.shape[0] for s in chosen), settings.crop)
     w = min(min(s.image.shape[1] for s in chosen), settings.crop)
     imgs, flows, labs = [], [], []
+    # variety draws from a child stream: the basic draws (picks, crops, flips, gains) and so
+    # the "basic" batches stay what they were
+    vrng = rng.spawn(1)[0] if settings.augment == "variety" else None
     for s in chosen:
         y = int(rng.integers(0, s.image.shape[0] - h + 1))
         x = int(rng.integers(0, s.image.shape[1] - w + 1))
@@ -134,7 +142,11 @@ def _batch(samples: list[Sample], rng: np.random.Generator, settings: TrainSetti
             if fl is not None:
                 fl = fl[:, ::-1].copy()
                 fl[..., 0] *= -1
-        imgs.append(np.clip(img, 0, 255))
+        img = np.clip(img, 0, 255)
+        if vrng is not None:
+            img = vary(np.ascontiguousarray(img), np.ascontiguousarray(lab), vrng,
+                       background=fl is None)
+        imgs.append(img)
         labs.append(lab)
         if fl is not None:
             flows.append(flow_to_color(fl).astype(np.float32))
@@ -156,6 +168,8 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     if kind not in KINDS:
         raise IvosError(f"unknown network {kind!r} (use student or teacher)")
     s = settings or TrainSettings()
+    if s.augment not in AUGMENTS:
+        raise IvosError(f"unknown augmentation {s.augment!r} (use {' or '.join(AUGMENTS)})")
     cfg = preset(config)
     out = Path(out)
     if s.threads > 0:
@@ -198,6 +212,7 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     bar.close()
     meta = {"steps": s.steps, "seed": s.seed, "batch": s.batch, "lr": s.lr,
             "max_side": s.max_side, "crop": s.crop, "threads": s.threads,
+            **({"augment": s.augment} if s.augment != "basic" else {}),
             "samples": len(samples), "data_fingerprint": fingerprint or "",
             "final_loss": losses[-1] if losses else None}
     save_weights(out, net.eval(), kind, cfg, meta)
@@ -208,7 +223,8 @@ def _save_checkpoint(path: Path, net: torch.nn.Module, opt: torch.optim.Optimize
                      config: str, s: TrainSettings, step: int) -> None:
     buf = io.BytesIO()
     torch.save({"kind": kind, "config": config, "seed": s.seed, "step": step,
-                "model": net.state_dict(), "optimizer": opt.state_dict()}, buf)
+                "augment": s.augment, "model": net.state_dict(),
+                "optimizer": opt.state_dict()}, buf)
     write_bytes(path, buf.getvalue())
 
 
@@ -217,12 +233,16 @@ def _load_checkpoint(path: Path, net: torch.nn.Module, opt: torch.optim.Optimize
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
         meta = (data["kind"], data["config"], data["seed"])
+        augment = str(data.get("augment", "basic"))
     except Exception as exc:
         raise InputUnreadable(f"not a readable checkpoint ({type(exc).__name__})",
                               file=path) from exc
     if meta != (kind, config, s.seed):
         raise IvosError(f"checkpoint is for {meta[0]} / {meta[1]} / seed {meta[2]}, not "
                         f"{kind} / {config} / seed {s.seed}", file=path)
+    if augment != s.augment:
+        raise IvosError(f"checkpoint was trained with --augment {augment}, not {s.augment}",
+                        file=path)
     net.load_state_dict(data["model"])
     opt.load_state_dict(data["optimizer"])
     return int(data["step"])
