@@ -118,8 +118,7 @@ def log_disagreement(rec: rr.RecordingStream, root: str, timeline: SequenceTimel
     entity = f"{pair_root(root, run_a.name, run_b.name)}/disagreement"
     n = log_segmentations(rec, entity, timeline, [frame_of[n] for n in names], maps(),
                           batch=batch)
-    overlays.log_layer_classes(rec, entity, C.ONLY_A, C.ONLY_B)
-    overlays.log_segmentation_style(rec, entity, "errors")
+    overlays.log_layer_style_and_classes(rec, entity, "errors", C.ONLY_A, C.ONLY_B)
     return n
 
 

@@ -74,11 +74,16 @@ def layer_classes(*ids: int) -> list[C.ClassInfo]:
     return [c for c in C.fixed_classes() if c.id in keep]
 
 
-def log_layer_classes(rec: rr.RecordingStream, entity: str, *ids: int) -> None:
-    """Log :func:`layer_classes` (static) at ``entity``."""
-    rec.log(entity, rr.AnnotationContext([
-        rr.AnnotationInfo(id=c.id, label=c.label, color=c.color) for c in layer_classes(*ids)]),
-        static=True)
+def log_layer_style_and_classes(rec: rr.RecordingStream, entity: str, layer: str,
+                                *ids: int) -> None:
+    """Log ``layer``'s style and the :func:`layer_classes` of ``ids`` at ``entity``, as one
+    static row (two rows could reach the file in either order)."""
+    style = LAYER_STYLES[layer]
+    rec.log(entity,
+            rr.SegmentationImage.from_fields(opacity=style.opacity, draw_order=style.draw_order),
+            rr.AnnotationContext([rr.AnnotationInfo(id=c.id, label=c.label, color=c.color)
+                                  for c in layer_classes(*ids)]),
+            static=True)
 
 
 def _member(values: np.ndarray, ids: np.ndarray) -> np.ndarray:

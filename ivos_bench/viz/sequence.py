@@ -253,8 +253,8 @@ def _log_predictions(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeli
     overlays.log_outline_style(rec, outline)
     if error_frames:
         log_gap_clears(rec, errors, timeline, error_frames)
-        overlays.log_segmentation_style(rec, errors, "errors")
-        overlays.log_layer_classes(rec, errors, C.CORRECT, C.FALSE_POSITIVE, C.FALSE_NEGATIVE)
+        overlays.log_layer_style_and_classes(rec, errors, "errors", C.CORRECT,
+                                             C.FALSE_POSITIVE, C.FALSE_NEGATIVE)
     return bool(error_frames)
 
 
