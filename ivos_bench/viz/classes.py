@@ -121,6 +121,13 @@ def instance_class_id(instance: str) -> int:
     return _UNKNOWN_INSTANCE_BASE + _crc(instance) % _UNKNOWN_INSTANCE_SPAN
 
 
+def object_label(object_id: int, instance: object) -> str:
+    """How an object is named in entity paths and legends: its instance, else ``object<N>``."""
+    if isinstance(instance, str) and instance:
+        return instance
+    return f"object{int(object_id)}"
+
+
 def _name(value: object) -> str | None:
     return value if isinstance(value, str) and value else None
 

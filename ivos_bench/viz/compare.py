@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from ivos_bench.errors import IvosError
+from ivos_bench.viz.classes import object_label
 
 T = TypeVar("T")
 
@@ -54,11 +55,6 @@ class Comparison:
     unmatched_b: int
 
 
-def _label(object_id: int, instance: object) -> str:
-    # as ivos_bench.viz.series.object_label (not imported: that module imports rerun)
-    return instance if isinstance(instance, str) and instance else f"object{int(object_id)}"
-
-
 def _keyed(scores: pd.DataFrame, run: str) -> pd.DataFrame:
     missing = [c for c in (*_KEY, "J") if c not in scores.columns]
     if missing:
@@ -88,7 +84,7 @@ def compare_scores(scores_a: pd.DataFrame, scores_b: pd.DataFrame, run_a: str = 
     objects = pd.DataFrame({
         "frame_index": both["frame_index"].astype(np.int64),
         "object_id": both["object_id"].astype(np.int64),
-        "label": [_label(o, i) for o, i in zip(both["object_id"], instance, strict=True)],
+        "label": [object_label(o, i) for o, i in zip(both["object_id"], instance, strict=True)],
         "J_A": both["J_A"].astype(np.float64),
         "J_B": both["J_B"].astype(np.float64)})
     objects["dJ"] = objects["J_A"] - objects["J_B"]

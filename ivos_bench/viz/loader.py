@@ -65,7 +65,7 @@ def log_to_stdout(index: str | AnyPath, runs: list[str | Path] | None = None, *,
                              send_properties=False)
     rec.stdout()
     layouts = log_recording(rec, idx, kept, run_list, blueprint=False)
-    # the default, not the active blueprint: a layout the user made in this viewer stays
+    # active as well as default: sent as the default only, the viewer's own heuristic layout won
     rec.send_blueprint(make_blueprint(layouts), make_active=True, make_default=True)
     rec.flush()
     rec.disconnect()

@@ -145,11 +145,16 @@ def _clear_gaps(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeline
                          columns=rr.Clear.columns(is_recursive=[False] * gaps.size))
 
 
+def annotation_context(classes: Sequence[ClassInfo]) -> rr.AnnotationContext:
+    """The class labels and colours as a rerun ``AnnotationContext``."""
+    return rr.AnnotationContext([rr.AnnotationInfo(id=c.id, label=c.label, color=c.color)
+                                 for c in classes])
+
+
 def log_annotation_context(rec: rr.RecordingStream, entity: str,
                            classes: Sequence[ClassInfo]) -> None:
     """Log the class labels and colours (static) at ``entity``; it applies to all below it."""
-    rec.log(entity, rr.AnnotationContext([rr.AnnotationInfo(id=c.id, label=c.label, color=c.color)
-                                          for c in classes]), static=True)
+    rec.log(entity, annotation_context(classes), static=True)
 
 
 def log_images(rec: rr.RecordingStream, entity: str, timeline: SequenceTimeline,

@@ -19,7 +19,7 @@ import numpy as np
 import rerun as rr
 
 from ivos_bench.viz import classes as C
-from ivos_bench.viz.log import Polygon
+from ivos_bench.viz.log import Polygon, annotation_context
 
 #: The ground truth's void value (docs/index-schema.md: 255 in the index's label maps).
 VOID_VALUE = 255
@@ -46,11 +46,14 @@ LAYER_STYLES: dict[str, LayerStyle] = {
 OUTLINE_UI_POINTS = 1.5
 
 
+def _segmentation_style(layer: str) -> rr.SegmentationImage:
+    style = LAYER_STYLES[layer]
+    return rr.SegmentationImage.from_fields(opacity=style.opacity, draw_order=style.draw_order)
+
+
 def log_segmentation_style(rec: rr.RecordingStream, entity: str, layer: str) -> None:
     """Log ``layer``'s opacity and draw order (static) at a ``SegmentationImage`` entity."""
-    style = LAYER_STYLES[layer]
-    rec.log(entity, rr.SegmentationImage.from_fields(opacity=style.opacity,
-                                                     draw_order=style.draw_order), static=True)
+    rec.log(entity, _segmentation_style(layer), static=True)
 
 
 def log_outline_style(rec: rr.RecordingStream, entity: str, layer: str = "outline") -> None:
@@ -78,11 +81,7 @@ def log_layer_style_and_classes(rec: rr.RecordingStream, entity: str, layer: str
                                 *ids: int) -> None:
     """Log ``layer``'s style and the :func:`layer_classes` of ``ids`` at ``entity``, as one
     static row (two rows could reach the file in either order)."""
-    style = LAYER_STYLES[layer]
-    rec.log(entity,
-            rr.SegmentationImage.from_fields(opacity=style.opacity, draw_order=style.draw_order),
-            rr.AnnotationContext([rr.AnnotationInfo(id=c.id, label=c.label, color=c.color)
-                                  for c in layer_classes(*ids)]),
+    rec.log(entity, _segmentation_style(layer), annotation_context(layer_classes(*ids)),
             static=True)
 
 

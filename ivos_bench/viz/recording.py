@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-import shutil
 import socket
 import sys
 import uuid
@@ -26,6 +25,7 @@ from ivos_bench.trajectory.kinematics import robot_model as resolve_model
 from ivos_bench.viz.blueprint import SequenceLayout, make_blueprint
 from ivos_bench.viz.log import DEFAULT_BATCH
 from ivos_bench.viz.runs import Run
+from ivos_bench.viz.screenshot import rerun_executable
 from ivos_bench.viz.sequence import as_runs, log_sequence
 
 APPLICATION_ID = "ivos-bench"
@@ -151,8 +151,7 @@ def can_spawn_viewer() -> bool:
     """Whether a native viewer can be started here: a display and the ``rerun`` executable."""
     has_display = sys.platform in ("darwin", "win32") or bool(
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    exe = Path(sys.executable).with_name("rerun")
-    return has_display and (exe.exists() or shutil.which("rerun") is not None)
+    return has_display and rerun_executable() is not None
 
 
 #: Where a viewer started with ``rerun`` listens for SDKs.

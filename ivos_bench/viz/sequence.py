@@ -45,7 +45,7 @@ from ivos_bench.viz.regions_table import log_region_table
 from ivos_bench.viz.robot_3d import log_arm_table
 from ivos_bench.viz.robot_table import log_trajectory_table
 from ivos_bench.viz.runs import Run, load_run, read_png
-from ivos_bench.viz.series import log_scores, object_label
+from ivos_bench.viz.series import log_scores
 
 _JPEG_MAGIC = b"\xff\xd8\xff"
 #: JPEG quality used when a frame file is not a JPEG and has to be encoded.
@@ -112,7 +112,7 @@ class ObjectClasses:
             inst = inst if isinstance(inst, str) and inst else None
             cat = cat if isinstance(cat, str) and cat else None
             self.class_of[oid] = C.object_class_id(inst, cat, role, oid)
-            self.label_of[oid] = object_label(oid, inst)
+            self.label_of[oid] = C.object_label(oid, inst)
             self.role_of[oid] = role if isinstance(role, str) and role else "object"
             if inst:
                 self.instances.append(inst)
@@ -270,7 +270,7 @@ def _log_run(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run:
     for oid, files in run.probability_files(sequence_id).items():
         frames, pfiles = _by_name(files, frame_of, sequence_id)
         if frames:
-            label = objects.label_of.get(oid, object_label(oid, None))
+            label = objects.label_of.get(oid, C.object_label(oid, None))
             data = [_read_bytes(f) for f in pfiles]
             if all(_grey8_png(d) for d in data):  # the documented format: log it as it is
                 log_images(rec, p.probability(run.name, label), timeline, frames, data,
@@ -359,10 +359,8 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
         bar.close()
     annotated = frames[frames["annotated"].astype(bool)] if "annotated" in frames.columns \
         else frames.iloc[0:0]
-    gt_frames = set(annotated["frame_index"].astype(int))
-
-    def gt_of(f: int) -> np.ndarray | None:
-        return idx.mask(sequence_id, int(f)) if f in gt_frames else None
+    # the runs' error layers compare with these label maps: kept from the one decode below
+    decoded: dict[int, np.ndarray] = {}
     void_seen = False
     if len(annotated):
         lut = objects.lut(void_value=255)
@@ -372,6 +370,8 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
             nonlocal void_seen
             for f in frame_list:
                 labels = idx.mask(sequence_id, int(f))
+                if runs:
+                    decoded[int(f)] = labels
                 void_seen = void_seen or bool(np.any(np.asarray(labels) == 255))
                 yield _apply_lut(lut, labels, f"{sequence_id} frame {f}")
         log_segmentations(rec, p.ground_truth, timeline, frame_list, gts(), batch=batch)
@@ -389,8 +389,8 @@ def log_sequence(rec: rr.RecordingStream, idx: Any, sequence_id: str,
         run = r if isinstance(r, Run) else load_run(r)
         check_run_matches(idx, run)
         loaded.append(run)
-        run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects, gt_of,
-                              batch)
+        run_layout = _log_run(rec, p, timeline, run, sequence_id, frame_of, objects,
+                              decoded.get, batch)
         if run_layout is not None:
             layout.runs.append(run_layout)
     layout.comparisons = log_comparisons(rec, p.root, timeline, loaded, sequence_id, frame_of,

@@ -19,14 +19,8 @@ import rerun as rr
 
 from ivos_bench.errors import IvosError
 from ivos_bench.viz.blueprint import Paths
+from ivos_bench.viz.classes import object_label
 from ivos_bench.viz.log import SequenceTimeline, log_scalars, log_series_style
-
-
-def object_label(object_id: int, instance: object) -> str:
-    """How an object is named in entity paths and legends: its instance, else ``object<N>``."""
-    if isinstance(instance, str) and instance:
-        return instance
-    return f"object{int(object_id)}"
 
 
 def log_scores(rec: rr.RecordingStream, p: Paths, timeline: SequenceTimeline, run: str,
