@@ -3,7 +3,8 @@ the teacher, MotAdapt-1 and MotAdapt-2 under the ``hri`` protocol, per world the
 and the spread (min..max) over run seeds, and the two margins issue 20 asks for
 (MotAdapt-2 - baseline on scale; MotAdapt-2 - MotAdapt-1 on scale and rotation).
 
-A world is ``PRESET:SEED`` (the synthetic generator, made once under ``--cache``) or the
+A world is ``PRESET:SEED[:STYLE]`` (the synthetic generator, made once under ``--cache``;
+STYLE a world style of ``ivos-bench synth --style``) or the
 path of an index built elsewhere (another generator, real data). Every run is the CLI,
 end to end. Usage:
 
@@ -15,6 +16,7 @@ end to end. Usage:
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import subprocess
 import sys
@@ -27,6 +29,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "benchmarks")]
 
+WEIGHTS = ROOT / "baselines" / "motadapt" / "weights"
 SEGMENTERS = ("baseline", "teacher", "motadapt-continuous", "motadapt-discrete")
 SPLITS = ("scale", "rotation", "tasks")
 
@@ -39,16 +42,30 @@ def _cli(*args: str) -> None:
 
 
 def world_index(world: str, cache: Path) -> Path:
-    """The index of ``PRESET:SEED`` (generated and indexed once) or an index path."""
+    """The index of ``PRESET:SEED[:STYLE]`` (generated and indexed once; STYLE: a world
+    style of ``ivos-bench synth --style``) or an index path."""
     if ":" not in world:
         return Path(world)
-    preset, seed = world.split(":", 1)
-    index = cache / f"{preset}-seed{seed}.index"
+    preset, seed, *style = world.split(":", 2)
+    name = f"{preset}-seed{seed}" + (f"-{style[0]}" if style else "")
+    index = cache / f"{name}.index"
     if not (index / "meta" / "info.json").is_file():
-        raw = cache / f"{preset}-seed{seed}"
-        _cli("synth", str(raw), "--preset", preset, "--seed", seed, "--force")
+        raw = cache / name
+        _cli("synth", str(raw), "--preset", preset, "--seed", seed, "--force",
+             *(("--style", style[0]) if style else ()))
         _cli("index", str(raw), "-o", str(index))
     return index
+
+
+def run_key(params: list[str]) -> str:
+    """What a cached run depends on besides world, segmenter and seed: the ``--param``
+    values and the bytes of the bundled weights (a run made with other weights or
+    parameters is never reused)."""
+    h = hashlib.sha256("\n".join(params).encode())
+    for path in sorted(WEIGHTS.glob("*.pt")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:10]
 
 
 def split_miou(run_dir: Path) -> dict[str, float]:
@@ -64,7 +81,8 @@ def split_miou(run_dir: Path) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--world", action="append", required=True,
-                    help="PRESET:SEED of the synthetic generator, or an index path (repeatable)")
+                    help="PRESET:SEED[:STYLE] of the synthetic generator, or an index path "
+                         "(repeatable)")
     ap.add_argument("--seeds", default="0,1,2", help="run seeds, comma-separated")
     ap.add_argument("--segmenters", default=",".join(SEGMENTERS))
     ap.add_argument("--param", action="append", default=[], help="passed to every run")
@@ -77,13 +95,14 @@ def main() -> None:
     seeds = [int(s) for s in args.seeds.split(",")]
     segmenters = args.segmenters.split(",")
     rows = []
+    run_id = run_key(args.param)
     t0 = time.perf_counter()
     for world in args.world:
         index = world_index(world, args.cache)
         for seg in segmenters:
             for seed in seeds:
                 out = args.cache / "runs" / world.replace("/", "_").replace(":", "-") / \
-                    f"{seg}-seed{seed}"
+                    f"{seg}-seed{seed}-{run_id}"
                 if not (out / "run.json").is_file():
                     params = [x for p in args.param for x in ("--param", p)]
                     _cli("run", str(index), "--segmenter", seg, "--protocol", "hri",
