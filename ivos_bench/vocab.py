@@ -32,6 +32,9 @@ VIA_VERSIONS: tuple[int, ...] = (1, 2, 3)
 VIA_FORMATS: tuple[str, ...] = ("json", "csv")
 #: Sizes of the synthetic world (``ivos_bench.synth.presets.PRESETS`` defines each).
 SYNTH_PRESETS: tuple[str, ...] = ("tiny", "small", "medium", "full")
+#: Appearance styles of the synthetic world (``ivos_bench.synth.styles.STYLES``); the
+#: ``heldout-*`` ones are never for training or for choosing settings.
+SYNTH_STYLES: tuple[str, ...] = ("standard", "varied", "heldout-tiles", "heldout-dim")
 #: The presets ``ivos-bench demo`` offers (``full`` takes hours on a laptop).
 DEMO_PRESETS: tuple[str, ...] = ("tiny", "small", "medium")
 #: Which entries ``leaderboard show|render`` read (``ivos_bench.leaderboard.folders``): the

@@ -33,6 +33,7 @@ def _choices(verb: str, option: str) -> tuple[str, ...]:
     ("run", "protocol", vocab.PROTOCOLS), ("evaluate", "protocol", vocab.PROTOCOLS),
     ("run", "executor", vocab.EXECUTORS), ("index", "layout", vocab.LAYOUTS),
     ("synth", "layout", vocab.LAYOUTS), ("synth", "preset", vocab.SYNTH_PRESETS),
+    ("synth", "style", vocab.SYNTH_STYLES),
     ("demo", "preset", vocab.DEMO_PRESETS), ("convert", "to", vocab.CONVERT_TARGETS),
     ("export", "to", vocab.EXPORT_FORMATS), ("synth", "via_format", vocab.VIA_FORMATS),
     ("synth", "via_version", tuple(str(v) for v in vocab.VIA_VERSIONS)),
@@ -76,6 +77,12 @@ def test_synth_presets_are_the_vocabulary() -> None:
 
     assert tuple(PRESETS) == vocab.SYNTH_PRESETS
     assert set(vocab.DEMO_PRESETS) <= set(vocab.SYNTH_PRESETS)
+
+
+def test_synth_styles_are_the_vocabulary() -> None:
+    from ivos_bench.synth.styles import STYLE_HELP, STYLES
+
+    assert tuple(STYLES) == vocab.SYNTH_STYLES == tuple(STYLE_HELP)
 
 
 def test_shipped_json_schema_lists_every_score_key_with_its_range() -> None:

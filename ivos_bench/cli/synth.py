@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from ivos_bench.vocab import LAYOUTS, SYNTH_PRESETS, VIA_FORMATS, VIA_VERSIONS
+from ivos_bench.vocab import LAYOUTS, SYNTH_PRESETS, SYNTH_STYLES, VIA_FORMATS, VIA_VERSIONS
 
 
 @click.command("synth")
@@ -24,14 +24,26 @@ from ivos_bench.vocab import LAYOUTS, SYNTH_PRESETS, VIA_FORMATS, VIA_VERSIONS
               help="VIA version of the raw layout's annotation files.")
 @click.option("--via-format", type=click.Choice(VIA_FORMATS), default="json",
               show_default=True, help="VIA file format of the raw layout's annotations.")
+@click.option("--style", type=click.Choice(SYNTH_STYLES), default="standard",
+              show_default=True,
+              help="Appearance (docs/data-layout.md, World styles): standard (the generator "
+                   "as always, same bytes); varied (the training distribution: room and "
+                   "natural backgrounds, wide light, noise, blur, JPEG, material, clutter, "
+                   "hand and camera-shake ranges); heldout-tiles and heldout-dim (HELD OUT: "
+                   "never train or tune on them; tiled walls, green fluorescent light, JPEG "
+                   "40-54, shake 4.5-7 px / dim, smooth natural backgrounds, noise 9.5-12, "
+                   "blur 1.3-1.8, strong highlights, more clutter).")
 @click.option("--force", is_flag=True, help="Replace OUT if it exists and is not empty.")
 def synth(out: str, preset: str, seed: int, layout: str, via_version: str, via_format: str,
-          force: bool) -> None:
+          style: str, force: bool) -> None:
     """Write the synthetic world of PRESET and SEED to folder OUT (docs/data-layout.md)."""
     from ivos_bench.synth import generate
 
-    result = generate(out, preset, seed, layout, int(via_version), via_format, force)
+    result = generate(out, preset, seed, layout, int(via_version), via_format, force,
+                      style=style)
+    styled = "" if result.style == "standard" else f", style {result.style}"
     click.echo(f"wrote {result.path} ({result.layout} layout, preset {result.preset}, "
-               f"seed {result.seed}): {result.sequences} sequences, {result.frames} frames, "
+               f"seed {result.seed}{styled}): {result.sequences} sequences, "
+               f"{result.frames} frames, "
                f"{result.annotated_frames} annotated, {result.regions} regions "
                f"in {result.seconds:.1f} s")

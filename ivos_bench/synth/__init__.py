@@ -15,10 +15,12 @@ from pathlib import Path
 from ivos_bench.atomic import atomic_dir
 from ivos_bench.errors import IvosError
 from ivos_bench.synth.presets import PRESETS, Preset, get_preset
+from ivos_bench.synth.styles import STYLES, WorldStyle, get_style
 from ivos_bench.synth.writers import WORLD_VERSION
 from ivos_bench.vocab import LAYOUTS, VIA_FORMATS, VIA_VERSIONS
 
-__all__ = ["PRESETS", "WORLD_VERSION", "Preset", "SynthResult", "generate"]
+__all__ = ["PRESETS", "STYLES", "WORLD_VERSION", "Preset", "SynthResult", "WorldStyle",
+           "generate", "get_style"]
 
 
 @dataclass(frozen=True)
@@ -34,20 +36,28 @@ class SynthResult:
     annotated_frames: int
     regions: int
     seconds: float
+    style: str = "standard"
 
 
 def generate(out: str | Path, preset: str | Preset = "small", seed: int = 0, layout: str = "raw",
              via_version: int = 2, via_format: str = "json", force: bool = False,
-             progress: bool | None = None) -> SynthResult:
+             progress: bool | None = None,
+             style: str | WorldStyle = "standard") -> SynthResult:
     """Write the world of ``preset`` and ``seed`` to folder ``out`` in ``layout`` (``raw``,
     ``release``, ``davis`` or ``fbms``); raw annotations as VIA ``via_version`` (1, 2, 3) in
     ``via_format`` (``json`` or ``csv``). Same arguments -> same bytes. ``out`` that exists
     and is not empty is refused unless ``force``; a failed run leaves ``out`` untouched.
-    ``progress``: show a bar on stderr (None: when stderr is a terminal)."""
+    ``progress``: show a bar on stderr (None: when stderr is a terminal). ``style``: a
+    world style (name in :data:`STYLES` or a :class:`WorldStyle`), the appearance ranges
+    each sequence draws from; ``standard`` is the generator's old output, byte for byte."""
     from ivos_bench.synth.writers import WRITERS
 
     try:
         p = preset if isinstance(preset, Preset) else get_preset(preset)
+    except KeyError as exc:
+        raise IvosError(str(exc.args[0])) from None
+    try:
+        st = style if isinstance(style, WorldStyle) else get_style(style)
     except KeyError as exc:
         raise IvosError(str(exc.args[0])) from None
     if layout not in LAYOUTS:
@@ -58,8 +68,9 @@ def generate(out: str | Path, preset: str | Preset = "small", seed: int = 0, lay
     t0 = time.perf_counter()
     with atomic_dir(out, force=force) as tmp:
         if layout == "raw":
-            counts = WRITERS["raw"](tmp, p, seed, via_version, via_format, progress)
+            counts = WRITERS["raw"](tmp, p, seed, via_version, via_format, progress, st)
         else:
-            counts = WRITERS[layout](tmp, p, seed, progress)
+            counts = WRITERS[layout](tmp, p, seed, progress, st)
     return SynthResult(Path(out), p.name, seed, layout, counts.sequences, counts.frames,
-                       counts.annotated_frames, counts.regions, time.perf_counter() - t0)
+                       counts.annotated_frames, counts.regions, time.perf_counter() - t0,
+                       st.name)

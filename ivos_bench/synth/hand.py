@@ -13,11 +13,19 @@ from ivos_bench.synth.shapes import ellipse, rounded_rect
 SKIN_TONES = ((232, 180, 150), (205, 145, 110), (160, 105, 75), (110, 70, 50), (245, 205, 175))
 
 
-def human_look(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(skin texture, sleeve texture, fingernail-less finger texture) of one person."""
-    skin = np.asarray(SKIN_TONES[int(rng.integers(len(SKIN_TONES)))], np.float32)
+def human_look(rng: np.random.Generator, skin_rgb: tuple[float, float, float] | None = None,
+               sleeve_rgb: tuple[float, float, float] | None = None,
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(skin texture, sleeve texture, fingernail-less finger texture) of one person;
+    ``skin_rgb``/``sleeve_rgb`` (a world style's) replace the drawn tone/sleeve colour."""
+    if skin_rgb is None:
+        skin = np.asarray(SKIN_TONES[int(rng.integers(len(SKIN_TONES)))], np.float32)
+    else:
+        skin = np.asarray(skin_rgb, np.float32)
     skin = skin + rng.normal(0, 6, 3).astype(np.float32)
     sleeve = rng.uniform(20, 220, 3).astype(np.float32)
+    if sleeve_rgb is not None:
+        sleeve = np.asarray(sleeve_rgb, np.float32)
     return (flat_texture(skin, rng, 3, 0.35), flat_texture(sleeve, rng, 5, 0.4),
             flat_texture(skin * 0.96, rng, 3, 0.2))
 

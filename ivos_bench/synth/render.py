@@ -144,3 +144,14 @@ def flat_texture(rgb: np.ndarray, rng: np.random.Generator, grain: float = 6.0,
     img *= (1.0 - gradient * u**2 * 4)[..., None]
     img += rng.normal(0, grain, (TEX, TEX, 1)).astype(np.float32)
     return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def shift_entity(ent: Entity, dx: float, dy: float) -> Entity:
+    """``ent`` moved by (dx, dy) px in the image (a camera shake): every polygon moves and
+    every texture map follows it, so the entity looks the same, just elsewhere."""
+    if dx == 0 and dy == 0:
+        return ent
+    back = np.array([[1.0, 0.0, -dx], [0.0, 1.0, -dy], [0.0, 0.0, 1.0]])
+    parts = [Part(p.polygon + np.array([dx, dy]), p.texture, p.tex_from_img @ back, p.gain)
+             for p in ent.parts]
+    return Entity(ent.key, parts, ent.category, ent.instance, ent.role)

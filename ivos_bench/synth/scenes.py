@@ -11,9 +11,24 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ivos_bench.synth import robot as rb
-from ivos_bench.synth.background import encode_jpeg, expose, room
+from ivos_bench.synth.background import (
+    encode_jpeg,
+    expose,
+    expose_styled,
+    room,
+    styled_background,
+)
 from ivos_bench.synth.hand import hand_entity, human_look
-from ivos_bench.synth.render import Entity, Part, Pose, affine, apply, compose, object_entity
+from ivos_bench.synth.render import (
+    Entity,
+    Part,
+    Pose,
+    affine,
+    apply,
+    compose,
+    object_entity,
+    shift_entity,
+)
 from ivos_bench.synth.shapes import (
     TEX,
     Appearance,
@@ -23,6 +38,7 @@ from ivos_bench.synth.shapes import (
     silhouette,
     stable_rng,
 )
+from ivos_bench.synth.styles import SequenceLook, WorldStyle
 
 TRANSFORMATIONS = ("translation", "scale", "planar_rotation", "out_of_plane_rotation",
                    "non_rigid")
@@ -65,19 +81,38 @@ def _object_height(h: int, w: int, aspect: float, frac: float, size: float) -> f
 
 
 def _finish(canvas: np.ndarray, ents: list[Entity], illumination: str,
-            rng: np.random.Generator, quality: int) -> Frame:
+            rng: np.random.Generator, quality: int, look: SequenceLook | None = None) -> Frame:
     visible = compose(canvas, ents)
-    img = expose(canvas, illumination, rng)
+    if look is None:
+        img = expose(canvas, illumination, rng)
+    else:
+        img = expose_styled(canvas, illumination, rng, look)
+        quality = quality if look.jpeg is None else look.jpeg
     objs = [FrameObject(e.category, e.instance, e.role, m)
             for e, m in zip(ents, visible, strict=True) if e.role is not None]
     return Frame(img, encode_jpeg(img, quality), objs)
 
 
+def _look(style: WorldStyle | None, seed: int, *key: str) -> SequenceLook | None:
+    """The sequence's drawn style, None for the standard style (the old code path)."""
+    return None if style is None or style.is_standard else style.draw(seed, *key)
+
+
+def _appearance(seed: int, category: str, instance: str,
+                look: SequenceLook | None) -> Appearance:
+    app = appearance(seed, category, instance)
+    return app if look is None else look.object_look(app)
+
+
+def _shaken(ents: list[Entity], dx: int, dy: int) -> list[Entity]:
+    return [shift_entity(e, dx, dy) for e in ents]
+
+
 def _place_static(seed: int, pool: list[tuple[str, str]], h: int, w: int, table_y: float,
-                  xs: list[float], frac: float) -> list[Entity]:
+                  xs: list[float], frac: float, style: SequenceLook | None = None) -> list[Entity]:
     ents = []
     for (cat, inst), x in zip(pool, xs, strict=False):
-        sil, look = silhouette(cat), appearance(seed, cat, inst)
+        sil, look = silhouette(cat), _appearance(seed, cat, inst, style)
         hh = _object_height(h, w, sil.aspect, frac, look.size)
         ents.append(object_entity(sil, look, Pose(x * w, table_y * h - hh / 2, hh), "distractor"))
     return ents
@@ -88,6 +123,23 @@ def _lab(seed: int, height: int, width: int) -> np.ndarray:
     """The room of every teaching session of world ``seed`` (read-only: draw on a copy).
     Drawn once per world and frame size, not once per session."""
     bg = room(stable_rng(seed, "room"), height, width)
+    bg.flags.writeable = False
+    return bg
+
+
+def _padded_table(table_top: float, h: int, pad: int) -> float:
+    """The table-top fraction of a background padded by ``pad`` px that puts the table
+    where ``table_top`` puts it in the frame."""
+    return (table_top * h + pad) / (h + 2 * pad)
+
+
+@lru_cache(maxsize=4)
+def _styled_lab(seed: int, height: int, width: int, style: WorldStyle) -> np.ndarray:
+    """The teaching room of world ``seed`` in ``style`` (one per world, like
+    :func:`_lab`), padded by ``style.pad`` px on every side for the camera shake."""
+    p = style.pad
+    bg = styled_background(style.draw(seed, "lab"), stable_rng(seed, "style", "lab", "background"),
+                           height + 2 * p, width + 2 * p, _padded_table(0.62, height, p), 14)
     bg.flags.writeable = False
     return bg
 
@@ -121,20 +173,28 @@ def teaching_pose(transformation: str, t: float, h: int, w: int, base: float,
 
 def render_teaching(seed: int, category: str, instance: str, transformation: str,
                     illumination: str, num_frames: int, height: int, width: int,
-                    distractors: list[tuple[str, str]], quality: int = 90) -> list[Frame]:
+                    distractors: list[tuple[str, str]], quality: int = 90,
+                    style: WorldStyle | None = None) -> list[Frame]:
     """A teaching session: a hand moves ``instance`` with ``transformation`` in front of a
     cluttered room holding the static ``distractors`` (category, instance).
 
     Every teaching session of a world is recorded in the same room (one per ``seed``):
     the robot's camera stands in one lab, as IVOS's did; only the light (``illumination``),
-    the distractors on the table and the sensor noise differ between sessions."""
+    the distractors on the table and the sensor noise differ between sessions. A
+    non-standard ``style`` draws the session's look (``WorldStyle.draw``)."""
     rng = stable_rng(seed, "teaching", instance, transformation, illumination)
-    bg = _lab(seed, height, width)
-    sil, look = silhouette(category), appearance(seed, category, instance)
+    sl = _look(style, seed, "teaching", instance, transformation, illumination)
+    if sl is None:
+        bg, pad = _lab(seed, height, width), 0
+    else:
+        bg, pad = _styled_lab(seed, height, width, sl.style), sl.style.pad
+    sil, look = silhouette(category), _appearance(seed, category, instance, sl)
     base = _object_height(height, width, sil.aspect, 0.34, look.size)
     xs = [0.12, 0.88, 0.3, 0.7][: len(distractors)]
-    static = _place_static(seed, distractors, height, width, 0.8, xs, 0.26)
-    person = human_look(stable_rng(seed, "person", illumination))
+    static = _place_static(seed, distractors, height, width, 0.8, xs, 0.26, sl)
+    prng = stable_rng(seed, "person", illumination)
+    person = human_look(prng) if sl is None else human_look(prng, sl.skin, sl.sleeve)
+    shake = np.zeros((num_frames, 2), np.int64) if sl is None else sl.offsets(num_frames)
     side = -1.0 if rng.random() < 0.5 else 1.0
     anchor = np.array([width * (0.5 + side * 0.45), height * 1.3])
     phase = float(rng.uniform(-0.6, 0.6)) + (np.pi if rng.random() < 0.5 else 0.0)
@@ -145,7 +205,13 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
         pose = teaching_pose(transformation, t, height, width, base, phase, turn)
         obj = object_entity(sil, look, pose, "object")
         hand = hand_entity(pose, sil.aspect, anchor, person, side)
-        frames.append(_finish(bg.copy(), [*static, obj, hand], illumination, rng, quality))
+        if sl is None:
+            frames.append(_finish(bg.copy(), [*static, obj, hand], illumination, rng, quality))
+            continue
+        dx, dy = (int(v) for v in shake[i])
+        canvas = bg[pad - dy:pad - dy + height, pad - dx:pad - dx + width].copy()
+        frames.append(_finish(canvas, _shaken([*static, obj, hand], dx, dy), illumination, rng,
+                              quality, sl))
     return frames
 
 
@@ -196,12 +262,28 @@ def robot_camera(height: int, width: int) -> rb.Camera:
 def render_task(seed: int, task: str, actor: str, session: str,
                 objects: list[tuple[str, str]], manipulated: str, num_frames: int,
                 height: int, width: int, fps: float, start_time_s: float,
-                quality: int = 90) -> TaskRender:
+                quality: int = 90, style: WorldStyle | None = None) -> TaskRender:
     """A manipulation task: ``objects`` (category, instance) stand on a table; the human
     hand or the robot moves ``manipulated`` with the task's motion. Robot tasks return
     their way-points (at the key poses, by planar IK) and 100 Hz trajectory."""
     rng = stable_rng(seed, "task", task, actor, session)
-    bg = room(stable_rng(seed, "kitchen", task, session), height, width, 0.5, 10)
+    sl = _look(style, seed, "task", task, actor, session)
+    if sl is None:
+        bg, pad = room(stable_rng(seed, "kitchen", task, session), height, width, 0.5, 10), 0
+        shake = np.zeros((num_frames, 2), np.int64)
+    else:
+        pad = sl.style.pad
+        bg = styled_background(sl, stable_rng(seed, "style", "kitchen", task, actor, session),
+                               height + 2 * pad, width + 2 * pad,
+                               _padded_table(0.5, height, pad), 10)
+        shake = sl.offsets(num_frames)
+
+    def finish(ents: list[Entity], illumination: str, i: int) -> Frame:
+        if sl is None:
+            return _finish(bg.copy(), ents, illumination, rng, quality)
+        dx, dy = (int(v) for v in shake[i])
+        canvas = bg[pad - dy:pad - dy + height, pad - dx:pad - dx + width].copy()
+        return _finish(canvas, _shaken(ents, dx, dy), illumination, rng, quality, sl)
     n_obj = len(objects)
     lo, hi = (0.22, 0.72) if actor == "robot" else (0.18, 0.82)
     xs = [lo + (hi - lo) * (k + 0.5) / n_obj for k in range(n_obj)]
@@ -209,7 +291,7 @@ def render_task(seed: int, task: str, actor: str, session: str,
     table_y = 0.8 * height
     placed = []
     for k, (cat, inst) in enumerate(objects):
-        sil, look = silhouette(cat), appearance(seed, cat, inst)
+        sil, look = silhouette(cat), _appearance(seed, cat, inst, sl)
         oh = _object_height(height, width, sil.aspect, 0.24, look.size)
         placed.append((cat, inst, sil, look, xs[order[k]] * width, table_y - oh / 2, oh))
     mi = next(k for k, p in enumerate(placed) if p[1] == manipulated)
@@ -250,18 +332,19 @@ def render_task(seed: int, task: str, actor: str, session: str,
             ang = float(np.arctan2(-tdir[0], tdir[1]))
             obj = object_entity(msil, mlook, Pose(centre[0], centre[1], oh, ang), "object")
             ents = [*static, arm[0], obj, arm[1]]
-            out.frames.append(_finish(bg.copy(), ents, "indoor", rng, quality))
+            out.frames.append(finish(ents, "indoor", i))
         return out
     pose_spline = _spline(key_times, keys[:, 1:])
     poses = sample_clamped(pose_spline, key_times, frame_times)
-    person = human_look(stable_rng(seed, "person", task, session))
+    prng = stable_rng(seed, "person", task, session)
+    person = human_look(prng) if sl is None else human_look(prng, sl.skin, sl.sleeve)
     side = -1.0 if x0 < 0.5 * width else 1.0
     anchor = np.array([x0 + side * 0.3 * width, height * 1.25])
     for i in range(num_frames):
         pose = Pose(float(poses[i, 0]), float(poses[i, 1]), oh, float(poses[i, 2]))
         obj = object_entity(msil, mlook, pose, "object")
         hand = hand_entity(pose, msil.aspect, anchor, person, side, 0.9 * oh)
-        out.frames.append(_finish(bg.copy(), [*static, obj, hand], "daylight", rng, quality))
+        out.frames.append(finish([*static, obj, hand], "daylight", i))
     return out
 
 
@@ -310,17 +393,30 @@ _GENERIC = ("apple", "banana", "bottle", "bowl", "cereal", "coffee", "jar", "med
 
 
 def render_davis(seed: int, name: str, num_frames: int, height: int, width: int,
-                 num_objects: int, quality: int = 90) -> list[Frame]:
+                 num_objects: int, quality: int = 90,
+                 style: WorldStyle | None = None) -> list[Frame]:
     """A DAVIS-style video: ``num_objects`` primary objects (blobs or object shapes with
     looks of their own) move, turn and scale over a cluttered scene with static,
     unannotated clutter, while the camera pans. Objects get ids 1..num_objects."""
     rng = stable_rng(seed, "davis", name)
-    pad = int(0.08 * width)
-    bg = room(rng, height + 2 * pad, width + 2 * pad, float(rng.uniform(0.45, 0.8)), 20)
+    sl = _look(style, seed, "davis", name)
+    pan_pad = int(0.08 * width)
+    if sl is None:
+        pad = pan_pad
+        bg = room(rng, height + 2 * pad, width + 2 * pad, float(rng.uniform(0.45, 0.8)), 20)
+        shake = np.zeros((num_frames, 2), np.int64)
+    else:
+        pad = pan_pad + sl.style.pad
+        table = _padded_table(float(rng.uniform(0.45, 0.8)), height + 2 * pan_pad,
+                              sl.style.pad)
+        bg = styled_background(sl, stable_rng(seed, "style", "background", "davis", name),
+                               height + 2 * pad, width + 2 * pad, table, 20)
+        shake = sl.offsets(num_frames)
     clutter = []
     for k in range(int(rng.integers(2, 5))):
         cat = _GENERIC[int(rng.integers(len(_GENERIC)))]
-        sil, look = silhouette(cat), appearance(seed, cat, f"davis-{name}-clutter{k}")
+        sil = silhouette(cat)
+        look = _appearance(seed, cat, f"davis-{name}-clutter{k}", sl)
         hh = _object_height(height, width, sil.aspect, float(rng.uniform(0.15, 0.3)), 1.0)
         clutter.append(object_entity(sil, look, Pose(float(rng.uniform(0, width + 2 * pad)),
                                                      float(rng.uniform(0, height + 2 * pad)), hh,
@@ -335,7 +431,7 @@ def render_davis(seed: int, name: str, num_frames: int, height: int, width: int,
         spin, grow = float(rng.normal(0, 0.6)), float(rng.uniform(0.75, 1.3))
         if rng.random() < 0.5:
             cat = _GENERIC[int(rng.integers(len(_GENERIC)))]
-            look = appearance(seed, cat, f"davis-{name}-{k}")
+            look = _appearance(seed, cat, f"davis-{name}-{k}", sl)
             movers.append(_Mover(f"obj{k + 1}", size, start, vel, spin, grow, silhouette(cat),
                                  look, None, None))
         else:
@@ -343,14 +439,15 @@ def render_davis(seed: int, name: str, num_frames: int, height: int, width: int,
                                (-0.2, 0.2) if look_rng.random() < 0.5 else None, True)
             movers.append(_Mover(f"obj{k + 1}", size, start, vel, spin, grow, None, None,
                                  _blob(look_rng), tex))
-    pan = rng.uniform(-pad, pad, 2)
+    pan = rng.uniform(-pan_pad, pan_pad, 2)
     frames = []
     for i in range(num_frames):
         t = i / max(num_frames - 1, 1)
-        ox, oy = round(pad + pan[0] * t), round(pad + pan[1] * t)
+        dx, dy = (int(v) for v in shake[i])
+        ox, oy = round(pad + pan[0] * t) - dx, round(pad + pan[1] * t) - dy
         canvas = bg[oy:oy + height, ox:ox + width].copy()
-        ents = [m.entity(t, height, width) for m in movers]
-        frame = _finish(canvas, ents, "daylight", rng, quality)
+        ents = _shaken([m.entity(t, height, width) for m in movers], dx, dy)
+        frame = _finish(canvas, ents, "daylight", rng, quality, sl)
         for k, fo in enumerate(frame.objects):
             fo.object_id = k + 1
         frames.append(frame)

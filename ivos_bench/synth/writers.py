@@ -30,6 +30,7 @@ from ivos_bench.synth.scenes import (
     render_task,
     render_teaching,
 )
+from ivos_bench.synth.styles import STYLES, WorldStyle
 from ivos_bench.synth.world import (
     SEMANTIC_BASE,
     SEMANTIC_COUNT,
@@ -120,29 +121,53 @@ def _write_session(root: Path, rel: str, meta: dict[str, Any], frames: list[Fram
 WORLD_VERSION = 2
 
 
-def _dataset_json(preset: Preset, seed: int, layout: str) -> str:
+def style_meta(style: WorldStyle | None) -> dict[str, Any] | None:
+    """What a world records of its style: None for a standard one (its bytes stay those of
+    the generator before styles); the name alone for a named style, else every field."""
+    if style is None or style.is_standard:
+        return None
+    if STYLES.get(style.name) == style:
+        return {"name": style.name}
+    return style.as_json()
+
+
+def _dataset_json(preset: Preset, seed: int, layout: str,
+                  style: WorldStyle | None = None) -> str:
+    gen: dict[str, Any] = {"tool": "ivos-bench synth", "preset": preset.name, "seed": seed,
+                           "layout": layout, "world_version": WORLD_VERSION}
+    desc = f"synthetic IVOS world ({preset.name} preset, seed {seed})"
+    meta = style_meta(style)
+    if meta is not None and style is not None:
+        gen["style"] = meta
+        desc = f"synthetic IVOS world ({preset.name} preset, seed {seed}, style {style.name})"
     return _json({"layout": "ivos-raw", "layout_version": 1, "name": f"ivos-synth-{preset.name}",
-                  "description": f"synthetic IVOS world ({preset.name} preset, seed {seed})",
-                  "fps": preset.fps,
-                  "generator": {"tool": "ivos-bench synth", "preset": preset.name, "seed": seed,
-                                "layout": layout, "world_version": WORLD_VERSION}})
+                  "description": desc, "fps": preset.fps, "generator": gen})
 
 
-def render_teaching_spec(spec: TeachingSpec, preset: Preset, seed: int) -> list[Frame]:
+def _write_style(root: Path, style: WorldStyle | None) -> None:
+    """A non-standard world's ``synth-style.json`` (layouts without a dataset.json)."""
+    meta = style_meta(style)
+    if meta is not None and style is not None:
+        _put(root / "synth-style.json", _json({"style": meta, "fields": style.as_json()}))
+
+
+def render_teaching_spec(spec: TeachingSpec, preset: Preset, seed: int,
+                         style: WorldStyle | None = None) -> list[Frame]:
     """Render one planned teaching session (what every layout writes for it)."""
     h, w = preset.size
     return render_teaching(seed, spec.category, spec.instance, spec.transformation,
                            spec.illumination, preset.teach_frames, h, w, list(spec.distractors),
-                           preset.jpeg_quality)
+                           preset.jpeg_quality, style)
 
 
-def render_task_spec(spec: TaskSpec, preset: Preset, seed: int) -> TaskRender:
+def render_task_spec(spec: TaskSpec, preset: Preset, seed: int,
+                     style: WorldStyle | None = None) -> TaskRender:
     """Render one planned task session (what every layout writes for it)."""
     h, w = preset.size
     start = ROBOT_START_TIME_S if spec.actor == "robot" else 0.0
     return render_task(seed, spec.task, spec.actor, spec.session, list(spec.objects),
                        spec.manipulated, preset.task_frames, h, w, preset.task_fps, start,
-                       preset.jpeg_quality)
+                       preset.jpeg_quality, style)
 
 
 def task_annotated(preset: Preset) -> list[bool]:
@@ -150,21 +175,22 @@ def task_annotated(preset: Preset) -> list[bool]:
 
 
 def write_raw(root: Path, preset: Preset, seed: int, via_version: int = 2,
-              via_format: str = "json", progress: bool | None = None) -> Counts:
+              via_format: str = "json", progress: bool | None = None,
+              style: WorldStyle | None = None) -> Counts:
     """The IVOS raw (curator) layout."""
     counts = Counts()
     h, w = preset.size
-    _put(root / "dataset.json", _dataset_json(preset, seed, "raw"))
+    _put(root / "dataset.json", _dataset_json(preset, seed, "raw", style))
     for spec in progress_bar(plan_teaching(preset, seed), desc="teaching", unit="seq",
                              show=progress):
-        frames = render_teaching_spec(spec, preset, seed)
+        frames = render_teaching_spec(spec, preset, seed, style)
         meta = {"kind": "teaching", "category": spec.category, "instance": spec.instance,
                 "transformation": spec.transformation, "illumination": spec.illumination,
                 "fps": preset.fps, "width": w, "height": h, "num_frames": len(frames)}
         _write_session(root, spec.path, meta, frames, [spec.annotated] * len(frames),
                        via_version, via_format, counts)
     for tspec in progress_bar(plan_tasks(preset, seed), desc="tasks", unit="seq", show=progress):
-        out = render_task_spec(tspec, preset, seed)
+        out = render_task_spec(tspec, preset, seed, style)
         meta = {"kind": "task", "task": tspec.task, "actor": tspec.actor,
                 "session": tspec.session, "objects": [i for _, i in tspec.objects],
                 "manipulated": tspec.manipulated, "fps": preset.task_fps, "width": w,
@@ -197,16 +223,17 @@ def semantic_id(instance: str, category: str) -> int:
 
 
 def write_release(root: Path, preset: Preset, seed: int,
-                  progress: bool | None = None) -> Counts:
+                  progress: bool | None = None, style: WorldStyle | None = None) -> Counts:
     """The IVOS release layout: Translation/Scale/Rotation from the first illumination's
     translation/scale/planar_rotation sessions (0/255 masks of the taught object), and
     Tasks/<Human|Robot>/... with semantic instance-id masks."""
     counts = Counts()
+    _write_style(root, style)
     ill = preset.illuminations[0]
     specs = [s for s in plan_teaching(preset, seed)
              if s.illumination == ill and s.transformation in RELEASE_FOLDERS]
     for spec in progress_bar(specs, desc="teaching", unit="seq", show=progress):
-        frames = render_teaching_spec(spec, preset, seed)
+        frames = render_teaching_spec(spec, preset, seed, style)
         base = root / RELEASE_FOLDERS[spec.transformation]
         for i, frame in enumerate(frames):
             _put(base / "Images" / spec.instance / f"{i:06d}.jpg", frame.jpeg)
@@ -220,7 +247,7 @@ def write_release(root: Path, preset: Preset, seed: int,
         counts.add(len(frames), len(frames) if spec.annotated else 0, 0)
     annotated = task_annotated(preset)
     for tspec in progress_bar(plan_tasks(preset, seed), desc="tasks", unit="seq", show=progress):
-        out = render_task_spec(tspec, preset, seed)
+        out = render_task_spec(tspec, preset, seed, style)
         group = tspec.actor.capitalize()
         name = f"{tspec.task}_{tspec.session}"
         base = root / "Tasks" / group
@@ -237,15 +264,17 @@ def write_release(root: Path, preset: Preset, seed: int,
     return counts
 
 
-def write_davis(root: Path, preset: Preset, seed: int, progress: bool | None = None) -> Counts:
+def write_davis(root: Path, preset: Preset, seed: int, progress: bool | None = None,
+                style: WorldStyle | None = None) -> Counts:
     """The DAVIS layout: generic videos with their primary objects' label maps, and
     ImageSets/2016 (one-object videos) and 2017 (all) train/val lists."""
     counts = Counts()
+    _write_style(root, style)
     h, w = preset.davis_size
     specs = plan_davis(preset, seed)
     for spec in progress_bar(specs, desc="davis", unit="seq", show=progress):
         frames = render_davis(seed, spec.name, preset.davis_frames, h, w, spec.num_objects,
-                              preset.jpeg_quality)
+                              preset.jpeg_quality, style)
         for i, frame in enumerate(frames):
             _put(root / "JPEGImages" / "480p" / spec.name / f"{i:05d}.jpg", frame.jpeg)
             lab = np.zeros((h, w), np.uint8)
@@ -287,17 +316,19 @@ def fbms_ground_truth(frame: Frame, colour: bool) -> np.ndarray:
     return rgb
 
 
-def write_fbms(root: Path, preset: Preset, seed: int, progress: bool | None = None) -> Counts:
+def write_fbms(root: Path, preset: Preset, seed: int, progress: bool | None = None,
+               style: WorldStyle | None = None) -> Counts:
     """The FBMS-59 layout: the DAVIS-style videos in ``Trainingset/`` (train) and
     ``Testset/`` (val), frames ``<seq>_<NN>.jpg`` numbered from 1, every
     ``task_annotate_every``-th frame labelled in ``GroundTruth/`` (one object: PGM grey
     values; several: PPM colours) with ``<seq>Def.dat`` naming regions and frames."""
     counts = Counts()
+    _write_style(root, style)
     h, w = preset.davis_size
     every = preset.task_annotate_every
     for spec in progress_bar(plan_davis(preset, seed), desc="fbms", unit="seq", show=progress):
         frames = render_davis(seed, spec.name, preset.davis_frames, h, w, spec.num_objects,
-                              preset.jpeg_quality)
+                              preset.jpeg_quality, style)
         seq = root / FBMS_SETS[spec.split] / spec.name
         colour = spec.num_objects > 1
         ext = "ppm" if colour else "pgm"
