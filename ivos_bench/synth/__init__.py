@@ -2,8 +2,9 @@
 and DAVIS-style training videos, written in the real on-disk layouts with exact ground
 truth (docs/data-layout.md; contract in docs/ARCHITECTURE.md).
 
-Public API: :func:`generate`, :data:`PRESETS` / :class:`Preset`, and for in-memory use
-``ivos_bench.synth.scenes.render_teaching/render_task/render_davis``.
+Public API: :func:`generate`, :data:`PRESETS` / :class:`Preset`, :data:`STYLES` /
+:class:`WorldStyle` / :func:`get_style` (appearance; docs/data-layout.md section 5), and
+for in-memory use ``ivos_bench.synth.scenes.render_teaching/render_task/render_davis``.
 """
 
 from __future__ import annotations
