@@ -31,7 +31,7 @@ RESULT_NAMES: tuple[str, ...] = ("auto", "nested", "davis")
 VIA_VERSIONS: tuple[int, ...] = (1, 2, 3)
 VIA_FORMATS: tuple[str, ...] = ("json", "csv")
 #: Sizes of the synthetic world (``ivos_bench.synth.presets.PRESETS`` defines each).
-SYNTH_PRESETS: tuple[str, ...] = ("tiny", "small", "medium", "full")
+SYNTH_PRESETS: tuple[str, ...] = ("tiny", "small", "medium", "train", "full")
 #: Appearance styles of the synthetic world (``ivos_bench.synth.styles.STYLES``); the
 #: ``heldout-*`` ones are never for training or for choosing settings.
 SYNTH_STYLES: tuple[str, ...] = ("standard", "varied", "heldout-tiles", "heldout-dim")

@@ -12,7 +12,8 @@ from ivos_bench.vocab import LAYOUTS, SYNTH_PRESETS, SYNTH_STYLES, VIA_FORMATS, 
 @click.option("--preset", type=click.Choice(SYNTH_PRESETS), default="small",
               show_default=True,
               help="World size: tiny (tests), small (demo), medium (twice small's taught "
-                   "instances and tasks), full (paper counts).")
+                   "instances and tasks), train (small with 4x its DAVIS videos: MotAdapt's "
+                   "training world), full (paper counts).")
 @click.option("--seed", type=int, default=0, show_default=True,
               help="Random seed; same seed -> same bytes.")
 @click.option("--layout", type=click.Choice(LAYOUTS), default="raw",

@@ -1,6 +1,7 @@
 """Presets of the synthetic world: how big it is (``tiny`` for tests, ``small`` for the
-demo, ``medium`` with twice its taught instances and tasks, ``full`` with the paper's
-counts)."""
+demo, ``medium`` with twice its taught instances and tasks, ``train`` with four times
+small's DAVIS videos (what the bundled MotAdapt weights are trained on), ``full`` with the
+paper's counts)."""
 
 from __future__ import annotations
 
@@ -74,6 +75,15 @@ PRESETS: dict[str, Preset] = {
         tasks=tuple((t, a, s) for t in TASKS for a in ("human", "robot") for s in ("s01", "s02")),
         task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
         davis_train=40, davis_val=10, davis_frames=10, davis_size=(240, 320)),
+    # MotAdapt's training world (docs/motadapt.md): small's sizes, 4x its DAVIS videos
+    "train": Preset(
+        name="train", size=(240, 320),
+        instances=("bottle1", "bottle2", "bowl1", "mug1", "mug2", "banana1"),
+        transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),
+        teach_frames=16,
+        tasks=tuple((t, a, "s01") for t in TASKS for a in ("human", "robot")),
+        task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
+        davis_train=160, davis_val=10, davis_frames=10, davis_size=(240, 320)),
     "full": Preset(
         name="full", size=(480, 640), instances=_FULL, annotated=_FULL_ANNOTATED,
         transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),

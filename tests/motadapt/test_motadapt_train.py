@@ -63,6 +63,23 @@ def test_training_reduces_loss(tmp_path: Path) -> None:
     assert np.mean(losses[-5:]) < 0.6 * np.mean(losses[:5])
 
 
+@pytest.mark.parametrize("kind", ["student", "teacher"])
+def test_the_paper_configuration_trains_and_loads(kind: str, tmp_path: Path) -> None:
+    """issue 20: the `paper` networks (wide ResNet block counts) still train (on CPU here,
+    CUDA where present) and their weights load as that configuration."""
+    out = tmp_path / f"{kind}-paper.pt"
+    settings = TrainSettings(steps=2, seed=0, batch=1, lr=1e-3, max_side=48, crop=32,
+                             checkpoint_every=100, threads=1)
+    losses = train(kind, FakeIndex(1, 2), out, config="paper", settings=settings,
+                   progress=False)
+    assert len(losses) == 2 and all(np.isfinite(losses))
+    saved = read_weights(out)
+    assert saved["net"]["name"] == "paper" and saved["net"]["width"] == 64
+    net = load_net(out, kind)
+    blocks = net.body if kind == "student" else net.fused  # type: ignore[union-attr]
+    assert len(blocks) == (16 if kind == "student" else 5)
+
+
 def test_resume_refuses_other_seed_and_bad_files(tmp_path: Path) -> None:
     out = tmp_path / "w.pt"
     train("student", FakeIndex(1, 2), out, settings=FAST, progress=False)
