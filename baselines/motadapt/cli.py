@@ -39,10 +39,12 @@ import click
                    "variety: those, then white balance, exposure, gamma, blur, sensor noise, "
                    "JPEG compression and (students) natural-texture backgrounds "
                    "(docs/motadapt.md).")
+@click.option("--device", default="auto", show_default=True,
+              help="auto (CUDA when present, else the CPU), cpu, cuda, cuda:1, ...")
 @click.option("--resume", is_flag=True, help="Continue from OUT.ckpt.")
 def train(network: str, data: str, out: str, config: str, steps: int, seed: int, batch: int,
           lr: float, max_side: int, crop: int, threads: int, checkpoint_every: int,
-          augment: str, resume: bool) -> None:
+          augment: str, device: str, resume: bool) -> None:
     """Train a fresh NETWORK (teacher or student) of --config on the index --data: every
     annotated frame is a sample (foreground = any object, void ignored)."""
     from baselines.motadapt.train import TrainSettings
@@ -52,7 +54,7 @@ def train(network: str, data: str, out: str, config: str, steps: int, seed: int,
     idx = open_index(data)
     settings = TrainSettings(steps=steps, seed=seed, batch=batch, lr=lr, max_side=max_side,
                              crop=crop, checkpoint_every=checkpoint_every, threads=threads,
-                             augment=augment)
+                             augment=augment, device=device)
     fingerprint = getattr(getattr(idx, "info", None), "fingerprint", None)
     losses = run_training(network, idx, out, config=config, settings=settings, resume=resume,
                           fingerprint=fingerprint)

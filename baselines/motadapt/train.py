@@ -12,6 +12,7 @@ weights are written atomically.
 from __future__ import annotations
 
 import io
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,7 +59,8 @@ class TrainSettings:
     """Optimisation settings: steps, seed, batch size, Adam ``lr``, training long side
     ``max_side`` (px), crop size (px, square cap), checkpoint period (steps), threads;
     ``augment``: ``basic`` (crop, mirror, brightness) or ``variety`` (those, then
-    :mod:`baselines.motadapt.variety`)."""
+    :mod:`baselines.motadapt.variety`); ``device``: ``auto`` (CUDA when present, else the
+    CPU), ``cpu``, ``cuda``, ``cuda:1``, ..."""
 
     steps: int = 2000
     seed: int = 0
@@ -70,6 +72,7 @@ class TrainSettings:
     threads: int = 1
     flow_preset: str = "fast"
     augment: str = "basic"
+    device: str = "auto"
 
 
 def _fit(img: np.ndarray, max_side: int, interp: int) -> np.ndarray:
@@ -174,9 +177,12 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     out = Path(out)
     if s.threads > 0:
         torch.set_num_threads(s.threads)
+    dev = _device(s.device)
+    if dev.type == "cuda":  # cuBLAS is deterministic only with a fixed workspace
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
     torch.use_deterministic_algorithms(True)
     torch.manual_seed(s.seed)
-    net = build(kind, cfg)
+    net = build(kind, cfg).to(dev)
     opt = torch.optim.Adam(net.parameters(), lr=s.lr)
     start = 0
     ckpt = _ckpt_path(out)
@@ -190,10 +196,10 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     for step in range(start, s.steps):
         rng = np.random.default_rng([s.seed, step])
         imgs, flows, labs = _batch(samples, rng, s)
-        x = torch.from_numpy(imgs).permute(0, 3, 1, 2).contiguous()
-        y = torch.from_numpy(np.ascontiguousarray(labs))
+        x = torch.from_numpy(imgs).permute(0, 3, 1, 2).contiguous().to(dev)
+        y = torch.from_numpy(np.ascontiguousarray(labs)).to(dev)
         if flows is not None:
-            f = torch.from_numpy(flows).permute(0, 3, 1, 2).contiguous()
+            f = torch.from_numpy(flows).permute(0, 3, 1, 2).contiguous().to(dev)
             logits = net(x, f)
         else:
             logits = net(x)
@@ -213,10 +219,25 @@ def train(kind: str, idx: IndexLike, out: str | Path, *, config: str = "lite",
     meta = {"steps": s.steps, "seed": s.seed, "batch": s.batch, "lr": s.lr,
             "max_side": s.max_side, "crop": s.crop, "threads": s.threads,
             **({"augment": s.augment} if s.augment != "basic" else {}),
+            **({"device": dev.type} if dev.type != "cpu" else {}),
             "samples": len(samples), "data_fingerprint": fingerprint or "",
             "final_loss": losses[-1] if losses else None}
     save_weights(out, net.eval(), kind, cfg, meta)
     return losses
+
+
+def _device(name: str) -> torch.device:
+    """The torch device ``name`` names (``auto``: CUDA when present); IvosError when torch
+    does not know it or it is not available here."""
+    from baselines.motadapt.adapt import pick_device
+
+    try:
+        dev = pick_device(name)
+    except RuntimeError as exc:
+        raise IvosError(f"unknown device {name!r} (use auto, cpu, cuda or cuda:N)") from exc
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise IvosError(f"device {name!r}: CUDA is not available on this machine")
+    return dev
 
 
 def _save_checkpoint(path: Path, net: torch.nn.Module, opt: torch.optim.Optimizer, kind: str,

@@ -106,3 +106,15 @@ def test_weights_and_checkpoints_honour_the_umask(tmp_path: Path) -> None:
     modes = {p.name: p.stat().st_mode & 0o777 for p in [tmp_path / "out",
                                                          *(tmp_path / "out").iterdir()]}
     assert modes == {"out": 0o750, "w.pt": 0o640, "w.pt.ckpt": 0o640}
+
+
+def test_the_device_is_checked_before_training(tmp_path: Path) -> None:
+    bad = TrainSettings(**{**FAST.__dict__, "device": "warp-drive"})
+    with pytest.raises(IvosError, match="unknown device 'warp-drive'"):
+        train("student", FakeIndex(1, 2), tmp_path / "s.pt", settings=bad, progress=False)
+    if not torch.cuda.is_available():
+        cuda = TrainSettings(**{**FAST.__dict__, "device": "cuda"})
+        with pytest.raises(IvosError, match="CUDA is not available"):
+            train("student", FakeIndex(1, 2), tmp_path / "s.pt", settings=cuda,
+                  progress=False)
+    assert not (tmp_path / "s.pt").exists()
