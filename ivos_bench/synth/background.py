@@ -79,13 +79,24 @@ def expose(img: np.ndarray, illumination: str, rng: np.random.Generator) -> np.n
     """Apply ``illumination``'s light (gain, falloff) and sensor noise; uint8 RGB."""
     gain, direction, sigma = ILLUMINATIONS.get(illumination, ILLUMINATIONS["daylight"])
     h, w = img.shape[:2]
-    if direction == "left":
-        fall = np.linspace(1.12, 0.85, w, dtype=np.float32)[None, :, None]
-    else:
-        fall = np.linspace(1.15, 0.8, h, dtype=np.float32)[:, None, None]
+    fall = _falloff(direction, h, w)
     out = img * (np.asarray(gain, np.float32) * fall)
-    # zero-mean triangular noise from two uniform bytes (std 255 / sqrt(6)): a fraction of
-    # the cost of Gaussian samples, and as good a sensor-noise model here
+    return _sensor(out, sigma, rng)
+
+
+def _falloff(direction: str, h: int, w: int) -> np.ndarray:
+    """The illumination's light falloff: a gain across the frame from the window on the
+    ``left`` or the lamp at the top, broadcastable to H x W x 3."""
+    if direction == "left":
+        return np.linspace(1.12, 0.85, w, dtype=np.float32)[None, :, None]
+    return np.linspace(1.15, 0.8, h, dtype=np.float32)[:, None, None]
+
+
+def _sensor(out: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """``out`` (float32 H x W x 3, changed in place) with sensor noise of std ``sigma``,
+    rounded to uint8. The noise is zero-mean triangular, from two uniform bytes (std
+    255 / sqrt(6)): a fraction of the cost of Gaussian samples, and as good a model here."""
+    h, w = out.shape[:2]
     noise = rng.integers(0, 256, (h, w, 3), dtype=np.uint8).astype(np.float32)
     noise -= rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
     noise *= np.float32(sigma * np.sqrt(6.0) / 255.0)
@@ -120,10 +131,7 @@ def expose_styled(img: np.ndarray, illumination: str, rng: np.random.Generator,
     illumination's). uint8 RGB."""
     gain, direction, sigma = ILLUMINATIONS.get(illumination, ILLUMINATIONS["daylight"])
     h, w = img.shape[:2]
-    if direction == "left":
-        fall = np.linspace(1.12, 0.85, w, dtype=np.float32)[None, :, None]
-    else:
-        fall = np.linspace(1.15, 0.8, h, dtype=np.float32)[:, None, None]
+    fall = _falloff(direction, h, w)
     g = np.asarray(gain, np.float32) * np.asarray(look.white_balance, np.float32) * np.float32(
         look.exposure)
     out = img * (g * fall)
@@ -135,14 +143,7 @@ def expose_styled(img: np.ndarray, illumination: str, rng: np.random.Generator,
         out *= (1.0 + np.float32(look.falloff) * u)[..., None]
     if look.blur > 0.05:
         out = cv2.GaussianBlur(out, (0, 0), look.blur)
-    sd = sigma if look.noise is None else look.noise
-    noise = rng.integers(0, 256, (h, w, 3), dtype=np.uint8).astype(np.float32)
-    noise -= rng.integers(0, 256, (h, w, 3), dtype=np.uint8)
-    noise *= np.float32(sd * np.sqrt(6.0) / 255.0)
-    out += noise
-    out += 0.5
-    np.clip(out, 0, 255, out=out)
-    return out.astype(np.uint8)
+    return _sensor(out, sigma if look.noise is None else look.noise, rng)
 
 
 def encode_jpeg(rgb: np.ndarray, quality: int = 90) -> bytes:
