@@ -128,10 +128,7 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     step sees every frame under a fresh random transform (seeded by ``seed``). Returns
     the adapted network (eval mode) and the loss before each step."""
     torch.manual_seed(seed)
-    # channels-last weights, as the frames already are (to_tensor): the backward
-    # convolutions, most of an adaptation step, run about a fifth faster on CPU
-    student = copy.deepcopy(base).to(device)
-    student = student.to(memory_format=torch.channels_last).eval()  # type: ignore[call-overload]
+    student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
         return student, []
     imgs = [resize_frame(f, max_side, min_side) for f in frames]
