@@ -128,9 +128,11 @@ def main() -> None:
             key = (world, seg)
             return float(mean.loc[key, split]) if key in mean.index else float("nan")
         md2, md1 = "motadapt-discrete", "motadapt-continuous"
-        lines.append(f"| {world} | {m(md2, 'scale') - m('baseline', 'scale'):+.1f} | "
-                     f"{m(md2, 'scale') - m(md1, 'scale'):+.1f} | "
-                     f"{m(md2, 'rotation') - m(md1, 'rotation'):+.1f} |")
+        gaps = (m(md2, "scale") - m("baseline", "scale"), m(md2, "scale") - m(md1, "scale"),
+                m(md2, "rotation") - m(md1, "rotation"))
+        # a segmenter not run in this invocation leaves its margin out
+        lines.append(f"| {world} | " + " | ".join("n/a" if g != g else f"{g:+.1f}" for g in gaps)
+                     + " |")
     emit("\n".join(lines), args.write)
 
 
