@@ -5,7 +5,7 @@ paper's counts)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ivos_bench.synth.scenes import TASKS, TRANSFORMATIONS
 
@@ -51,6 +51,15 @@ _FULL = _names(_FULL_COUNTS)
 _FULL_ANNOTATED = (*(n for n in _FULL if n.rstrip("0123456789") in ("bottle", "bowl", "mug")),
                    "apple1", "banana1", "cereal1", "jar1", "milk1")
 
+_SMALL = Preset(
+    name="small", size=(240, 320),
+    instances=("bottle1", "bottle2", "bowl1", "mug1", "mug2", "banana1"),
+    transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),
+    teach_frames=16,
+    tasks=tuple((t, a, "s01") for t in TASKS for a in ("human", "robot")),
+    task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
+    davis_train=40, davis_val=10, davis_frames=10, davis_size=(240, 320))
+
 PRESETS: dict[str, Preset] = {
     "tiny": Preset(
         name="tiny", size=(120, 160), instances=("bottle1", "mug1"),
@@ -58,14 +67,7 @@ PRESETS: dict[str, Preset] = {
         teach_frames=6, tasks=(("pouring", "human", "s01"), ("stirring", "robot", "s01")),
         task_frames=6, task_objects=2, task_annotate_every=2, distractors=1,
         davis_train=2, davis_val=1, davis_frames=4, davis_size=(120, 160)),
-    "small": Preset(
-        name="small", size=(240, 320),
-        instances=("bottle1", "bottle2", "bowl1", "mug1", "mug2", "banana1"),
-        transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),
-        teach_frames=16,
-        tasks=tuple((t, a, "s01") for t in TASKS for a in ("human", "robot")),
-        task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
-        davis_train=40, davis_val=10, davis_frames=10, davis_size=(240, 320)),
+    "small": _SMALL,
     "medium": Preset(
         name="medium", size=(240, 320),
         instances=("bottle1", "bottle2", "bowl1", "mug1", "mug2", "banana1",
@@ -75,15 +77,8 @@ PRESETS: dict[str, Preset] = {
         tasks=tuple((t, a, s) for t in TASKS for a in ("human", "robot") for s in ("s01", "s02")),
         task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
         davis_train=40, davis_val=10, davis_frames=10, davis_size=(240, 320)),
-    # MotAdapt's training world (docs/motadapt.md): small's sizes, 4x its DAVIS videos
-    "train": Preset(
-        name="train", size=(240, 320),
-        instances=("bottle1", "bottle2", "bowl1", "mug1", "mug2", "banana1"),
-        transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),
-        teach_frames=16,
-        tasks=tuple((t, a, "s01") for t in TASKS for a in ("human", "robot")),
-        task_frames=20, task_objects=3, task_annotate_every=2, distractors=2,
-        davis_train=160, davis_val=10, davis_frames=10, davis_size=(240, 320)),
+    # MotAdapt's training world (docs/motadapt.md): small with 4x its DAVIS videos
+    "train": replace(_SMALL, name="train", davis_train=160),
     "full": Preset(
         name="full", size=(480, 640), instances=_FULL, annotated=_FULL_ANNOTATED,
         transformations=TRANSFORMATIONS, illuminations=("daylight", "indoor"),

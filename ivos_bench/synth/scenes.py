@@ -108,6 +108,26 @@ def _shaken(ents: list[Entity], dx: int, dy: int) -> list[Entity]:
     return [shift_entity(e, dx, dy) for e in ents]
 
 
+def _finish_on(bg: np.ndarray, pad: int, offset: np.ndarray, ents: list[Entity],
+               illumination: str, rng: np.random.Generator, quality: int,
+               look: SequenceLook | None) -> Frame:
+    """:func:`_finish` on background ``bg``: the standard style draws on a copy of it; a
+    styled one cuts the frame from ``bg`` (padded by ``pad`` px) moved by the camera's
+    ``offset`` (dx, dy) px and moves every entity with it."""
+    if look is None:
+        return _finish(bg.copy(), ents, illumination, rng, quality)
+    dx, dy = int(offset[0]), int(offset[1])
+    h, w = bg.shape[0] - 2 * pad, bg.shape[1] - 2 * pad
+    canvas = bg[pad - dy:pad - dy + h, pad - dx:pad - dx + w].copy()
+    return _finish(canvas, _shaken(ents, dx, dy), illumination, rng, quality, look)
+
+
+def _person(prng: np.random.Generator, look: SequenceLook | None
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The person's look; a styled sequence's skin tone and sleeve colour."""
+    return human_look(prng) if look is None else human_look(prng, look.skin, look.sleeve)
+
+
 def _place_static(seed: int, pool: list[tuple[str, str]], h: int, w: int, table_y: float,
                   xs: list[float], frac: float, style: SequenceLook | None = None) -> list[Entity]:
     ents = []
@@ -193,7 +213,7 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
     xs = [0.12, 0.88, 0.3, 0.7][: len(distractors)]
     static = _place_static(seed, distractors, height, width, 0.8, xs, 0.26, sl)
     prng = stable_rng(seed, "person", illumination)
-    person = human_look(prng) if sl is None else human_look(prng, sl.skin, sl.sleeve)
+    person = _person(prng, sl)
     shake = np.zeros((num_frames, 2), np.int64) if sl is None else sl.offsets(num_frames)
     side = -1.0 if rng.random() < 0.5 else 1.0
     anchor = np.array([width * (0.5 + side * 0.45), height * 1.3])
@@ -205,13 +225,8 @@ def render_teaching(seed: int, category: str, instance: str, transformation: str
         pose = teaching_pose(transformation, t, height, width, base, phase, turn)
         obj = object_entity(sil, look, pose, "object")
         hand = hand_entity(pose, sil.aspect, anchor, person, side)
-        if sl is None:
-            frames.append(_finish(bg.copy(), [*static, obj, hand], illumination, rng, quality))
-            continue
-        dx, dy = (int(v) for v in shake[i])
-        canvas = bg[pad - dy:pad - dy + height, pad - dx:pad - dx + width].copy()
-        frames.append(_finish(canvas, _shaken([*static, obj, hand], dx, dy), illumination, rng,
-                              quality, sl))
+        frames.append(_finish_on(bg, pad, shake[i], [*static, obj, hand], illumination, rng,
+                                 quality, sl))
     return frames
 
 
@@ -279,11 +294,8 @@ def render_task(seed: int, task: str, actor: str, session: str,
         shake = sl.offsets(num_frames)
 
     def finish(ents: list[Entity], illumination: str, i: int) -> Frame:
-        if sl is None:
-            return _finish(bg.copy(), ents, illumination, rng, quality)
-        dx, dy = (int(v) for v in shake[i])
-        canvas = bg[pad - dy:pad - dy + height, pad - dx:pad - dx + width].copy()
-        return _finish(canvas, _shaken(ents, dx, dy), illumination, rng, quality, sl)
+        return _finish_on(bg, pad, shake[i], ents, illumination, rng, quality, sl)
+
     n_obj = len(objects)
     lo, hi = (0.22, 0.72) if actor == "robot" else (0.18, 0.82)
     xs = [lo + (hi - lo) * (k + 0.5) / n_obj for k in range(n_obj)]
@@ -337,7 +349,7 @@ def render_task(seed: int, task: str, actor: str, session: str,
     pose_spline = _spline(key_times, keys[:, 1:])
     poses = sample_clamped(pose_spline, key_times, frame_times)
     prng = stable_rng(seed, "person", task, session)
-    person = human_look(prng) if sl is None else human_look(prng, sl.skin, sl.sleeve)
+    person = _person(prng, sl)
     side = -1.0 if x0 < 0.5 * width else 1.0
     anchor = np.array([x0 + side * 0.3 * width, height * 1.25])
     for i in range(num_frames):
