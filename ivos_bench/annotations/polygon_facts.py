@@ -130,8 +130,7 @@ def polygon_facts(polys: list[np.ndarray]) -> list[PolygonFacts]:
     """:func:`facts_of` of each polygon (N_k, 2) of ``polys``, the same answers, computed
     for all at once (module docstring)."""
     out: list[PolygonFacts | None] = [None] * len(polys)
-    usual = [k for k, p in enumerate(polys)
-             if len(p) >= 3 and p.dtype == np.float64 and np.isfinite(p).all()]
+    usual = [k for k, p in enumerate(polys) if len(p) >= 3 and p.dtype == np.float64]
     for k in set(range(len(polys))) - set(usual):
         out[k] = facts_of(polys[k])
     if usual:
@@ -142,28 +141,30 @@ def polygon_facts(polys: list[np.ndarray]) -> list[PolygonFacts]:
 
 
 def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
-    """Facts of finite float64 polygons of 3 or more vertices; None where the polygon takes
-    the per-polygon path (fewer than 3 distinct vertices, or every vertex on the line of
-    the first two)."""
+    """Facts of float64 polygons of 3 or more vertices; None where the polygon takes the
+    per-polygon path (a non-finite coordinate, fewer than 3 distinct vertices, or every
+    vertex on the line of the first two)."""
     ns = np.array([len(p) for p in polys], np.intp)
     first = np.concatenate(([0], np.cumsum(ns)[:-1])).astype(np.intp)
     pts = np.concatenate(polys)
     x, y = pts[:, 0], pts[:, 1]
+    finite = np.logical_and.reduceat(np.isfinite(x) & np.isfinite(y), first)
+    if not finite.all():
+        out: list[PolygonFacts | None] = [None] * len(polys)
+        fin = np.flatnonzero(finite).tolist()
+        if fin:
+            for k, f in zip(fin, _usual_facts([polys[k] for k in fin]), strict=True):
+                out[k] = f
+        return out
     pid = np.repeat(np.arange(len(polys)), ns)
     x0, y0 = x[first][pid], y[first][pid]
-    # distinct >= 3: some vertex differs from the first, and some from the first such one
-    other = (x != x0) | (y != y0)
-    some_other = np.logical_or.reduceat(other, first)
-    first_other = np.where(other, np.arange(len(x)), len(x))
-    f_other = np.minimum.reduceat(first_other, first)
-    f_other = np.where(some_other, f_other, first)[pid]
-    third = other & ((x != x[f_other]) | (y != y[f_other]))
-    three = np.logical_or.reduceat(third, first)
-    # zero area needs every vertex on the line through the first two (then the n x n test)
+    # a vertex off the line through the first two (as collinear() computes it) makes the
+    # polygon usual: it differs from both (their own terms are exactly 0), and they differ
+    # (else every term is 0), so there are 3 distinct vertices and the area is not 0
     rx, ry = x - x0, y - y0
     second = first + 1
     off_line = (rx * ry[second][pid] - ry * rx[second][pid]) != 0
-    has_area_hint = np.logical_or.reduceat(off_line, first)
+    fine = np.logical_or.reduceat(off_line, first)
     # repeats: a vertex equal to the one before, cyclically
     prev = np.arange(-1, len(x) - 1)
     prev[first] = first + ns - 1
@@ -171,13 +172,14 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
     kept = np.add.reduceat(keep.astype(np.intp), first)
     xmin, xmax = np.minimum.reduceat(x, first), np.maximum.reduceat(x, first)
     ymin, ymax = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
-    fine = three & has_area_hint
     cleans = np.flatnonzero(fine)
-    meets = _meets_packed(pts[fine[pid] & keep], kept[fine])  # the outlines without repeats
-    out: list[PolygonFacts | None] = [None] * len(polys)
-    for k, meet in zip(cleans.tolist(), meets, strict=True):
-        out[k] = PolygonFacts(3, False, int(ns[k] - kept[k]), meet,
-                              (float(xmin[k]), float(xmax[k]), float(ymin[k]), float(ymax[k])))
+    # the outlines without repeats (np.compress: boolean indexing of rows is much slower)
+    meets = _meets_packed(np.compress(fine[pid] & keep, pts, axis=0), kept[fine])
+    out = [None] * len(polys)
+    for k, rep, meet, ext in zip(cleans.tolist(), (ns - kept)[fine].tolist(), meets,
+                                 np.stack((xmin, xmax, ymin, ymax), axis=1)[fine].tolist(),
+                                 strict=True):
+        out[k] = PolygonFacts(3, False, rep, meet, tuple(ext))
     return out
 
 
@@ -201,6 +203,210 @@ _CELLS_PER_EDGE = 16
 
 
 def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
+    """:func:`segments_meet` of each polygon of ``pts`` (finite float64, no repeated
+    vertex; the polygons one after another, ``ns`` vertices each), the same answers.
+
+    Each outline is cut into chains of consecutive edges whose x steps have one sign (or
+    are 0) and whose y steps too: along a chain the vertices move into one closed
+    quadrant, so the boxes of two non-adjacent edges of it are disjoint (they would share
+    a corner only if a vertex repeated) and the sweep never tests them, and the box of
+    any run of its edges is the box of the run's two end vertices. The candidates are the
+    pairs of edges of different chains whose boxes overlap, found by halving both runs of
+    each pair of runs whose boxes overlap, from whole chains down to a few edges each:
+    exactly the pairs the sweep tests. Polygons with more chains than
+    ``_CHAIN_PAIRS_PER_EDGE`` allows (zig-zags) take the grid of :func:`_meets_grid`."""
+    out: list[Meet | None] = [None] * len(ns)
+    todo = np.flatnonzero(ns >= 4)  # a triangle has no non-adjacent edges
+    if not todo.size:
+        return out
+    if todo.size < len(ns):
+        pts, ns = np.compress(np.repeat(ns >= 4, ns), pts, axis=0), ns[todo]
+    n_poly = len(ns)
+    first = np.concatenate(([0], np.cumsum(ns)[:-1])).astype(np.intp)
+    x, y = pts[:, 0], pts[:, 1]
+    total_edges = len(x)
+    pid = np.repeat(np.arange(n_poly), ns)
+    nxt = np.arange(1, total_edges + 1)
+    nxt[first + ns - 1] = first  # each polygon's last edge closes it
+    pts2 = np.take(pts, nxt, axis=0)  # np.take: row fancy indexing is several times slower
+    x2, y2 = pts2[:, 0], pts2[:, 1]
+    # a chain ends before an edge whose x (or y) step has the other sign than the last
+    # non-zero x (or y) step before it in the polygon (sometimes earlier than needed)
+    start = np.repeat(first, ns)
+    brk = np.zeros(total_edges, bool)
+    brk[first] = True
+    for a, b in ((x, x2), (y, y2)):
+        moves = np.flatnonzero(a != b)
+        up = b[moves] > a[moves]
+        turn = (up[1:] != up[:-1]) & (start[moves[1:]] <= moves[:-1])  # same polygon
+        brk[moves[1:][turn]] = True
+    cs = np.flatnonzero(brk)
+    n_chain = len(cs)
+    ce = np.append(cs[1:], total_edges)
+    # the box of a run of a chain is the elementwise min (lo) and max (hi) of these rows
+    # of its end vertices; two boxes overlap exactly when lo_1 <= hi_2 in all 4 columns
+    z = pts.view(np.complex128)[:, 0]  # (x, y) and (-x, -y) side by side, fast
+    w = np.empty((total_edges, 2), np.complex128)
+    w.T[0], w.T[1] = z, -z
+    w = w.view(np.float64)
+    w2 = np.take(w, nxt, axis=0)
+    p, q = np.take(w, cs, axis=0), np.take(w2, ce - 1, axis=0)
+    clo, chi = np.minimum(p, q), np.maximum(p, q)
+    cpoly = pid[cs]
+    pchain = np.searchsorted(cs, first)  # each polygon's first chain
+    pnum = np.diff(np.append(pchain, n_chain))
+    # the pairs of chains of one polygon whose x extents overlap, by a sweep over a key
+    # that orders (polygon, x) without separating equal x (a monotone map: all the pairs,
+    # maybe a few more), then those whose boxes overlap, as (a, b), a < b
+    pxmin = np.minimum.reduceat(x, first)
+    span = np.maximum.reduceat(x, first) - pxmin
+    grid = ~((span > 0) & (span < np.inf))  # the key needs a finite span (> 0: area)
+    span = np.where(grid, 1.0, span)[cpoly]
+    base = 4.0 * cpoly
+    key = base + (clo[:, 0] - pxmin[cpoly]) / span
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    reach = np.searchsorted(key, (base + (chi[:, 0] - pxmin[cpoly]) / span)[order], "right")
+    later = reach - np.arange(1, n_chain + 1)
+    # (the order keeps each polygon's chains where they were: cpoly is also theirs)
+    grid |= np.bincount(cpoly, later, n_poly) > _CHAIN_PAIRS_PER_EDGE * ns
+    later = np.where(grid[cpoly], 0, later)
+    pos = np.repeat(np.arange(n_chain), later)
+    ca = order[pos]
+    cb = order[pos + 1 + np.arange(len(pos)) - np.repeat(np.cumsum(later) - later, later)]
+    ca, cb = np.minimum(ca, cb), np.maximum(ca, cb)
+    meet = _overlap(np.take(clo, ca, axis=0), np.take(chi, cb, axis=0))
+    ca, cb = ca[meet], cb[meet]
+    a0, na, b0, nb = cs[ca], ce[ca] - cs[ca], cs[cb], ce[cb] - cs[cb]
+    # chains that follow each other share a vertex, so their boxes always overlap; their
+    # only pair of edges there is adjacent: when the rest of each chain misses the other's
+    # box, no pair of them is a candidate (most junctions)
+    pa = cpoly[ca]
+    ends = pchain[pa] + pnum[pa] - 1
+    follow = cb == ca + 1
+    wrap = (ca == pchain[pa]) & (cb == ends)  # the last chain closes onto the first
+    one = follow != wrap  # (with only 2 chains they meet at both ends: left to the halving)
+    if one.any():
+        # the rest of A: all but its last edge (follow) or its first (wrap); B the other way
+        # (an empty rest, of a 1-edge chain, gives a box that is not used)
+        ra0 = np.minimum(np.where(follow, a0, a0 + 1), total_edges - 1)
+        rb0 = np.minimum(np.where(follow, b0 + 1, b0), total_edges - 1)
+        lo_a = _run_lo_hi(w, w2, ra0, ra0 + na - 1)[0]
+        hi_b = _run_lo_hi(w, w2, rb0, rb0 + nb - 1)[1]
+        clean = one & ((na == 1) | ~_overlap(lo_a, np.take(chi, cb, axis=0))) \
+            & ((nb == 1) | ~_overlap(np.take(clo, ca, axis=0), hi_b))
+        rest = ~clean
+        a0, na, b0, nb = a0[rest], na[rest], b0[rest], nb[rest]
+    leaves: list[tuple[np.ndarray, ...]] = []
+    budget = _CROSS_PER_EDGE * total_edges
+    cut = np.arange(_PARTS + 1)[:, None]
+    while True:
+        pairs = na * nb
+        if pairs.sum() <= budget:  # few enough: all pairs of edges of these runs
+            leaves.append((a0, na, b0, nb))
+            break
+        leaf = pairs <= _LEAF_PAIRS
+        if leaf.any():
+            leaves.append((a0[leaf], na[leaf], b0[leaf], nb[leaf]))
+            inner = ~leaf
+            a0, na, b0, nb = a0[inner], na[inner], b0[inner], nb[inner]
+        # both runs cut into _PARTS parts (some empty when a run is shorter): the pairs
+        # of parts whose boxes overlap
+        ai, bi = a0 + na * cut // _PARTS, b0 + nb * cut // _PARTS  # (parts + 1, k) bounds
+        # the vertices at the bounds: the first of each part's first edge, then the last
+        va = np.concatenate((np.take(w, ai[:-1].ravel(), axis=0),
+                             np.take(w2, ai[-1] - 1, axis=0))).reshape(_PARTS + 1, -1, 4)
+        vb = np.concatenate((np.take(w, bi[:-1].ravel(), axis=0),
+                             np.take(w2, bi[-1] - 1, axis=0))).reshape(_PARTS + 1, -1, 4)
+        lo = np.minimum(va[:-1], va[1:])[:, None]
+        hi = np.maximum(vb[:-1], vb[1:])[None, :]
+        la, lb = np.diff(ai, axis=0)[:, None], np.diff(bi, axis=0)[None, :]
+        keep = ((lo <= hi).view(np.uint32)[..., 0] == 0x01010101) & (la > 0) & (lb > 0)
+        shape = keep.shape
+        a0 = np.broadcast_to(ai[:-1][:, None], shape)[keep]
+        na = np.broadcast_to(la, shape)[keep]
+        b0 = np.broadcast_to(bi[:-1][None, :], shape)[keep]
+        nb = np.broadcast_to(lb, shape)[keep]
+    la0, lna, lb0, lnb = (np.concatenate(c) for c in zip(*leaves, strict=True))
+    cnt = lna * lnb
+    run = np.repeat(np.arange(len(cnt)), cnt)
+    off = np.arange(len(run)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    lnb = lnb[run]
+    ei, ej = la0[run] + off // lnb, lb0[run] + off % lnb
+    gap = ej - ei  # the runs of a pair: the first of an earlier chain
+    near = (gap > 1) & (gap != ns[pid[ei]] - 1)
+    ei, ej = ei[near], ej[near]
+    p, q = np.take(w, ei, axis=0), np.take(w2, ei, axis=0)
+    r, t = np.take(w, ej, axis=0), np.take(w2, ej, axis=0)
+    near = _overlap(np.minimum(p, q), np.maximum(r, t))
+    _first_meets(out, todo, first, pid, ei[near], ej[near], pts, pts2)
+    if grid.any():
+        rest = np.flatnonzero(grid)
+        others = _meets_grid(np.compress(grid[pid], pts, axis=0), ns[rest])
+        for g, m in zip(rest.tolist(), others, strict=True):
+            out[int(todo[g])] = m
+    return out
+
+
+def _run_lo_hi(w: np.ndarray, w2: np.ndarray, s: np.ndarray,
+               e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Box rows (lo, hi) of the runs [s, e) of edges of chains (not empty): those of
+    their first and last vertices."""
+    p, q = np.take(w, s, axis=0), np.take(w2, e - 1, axis=0)
+    return np.minimum(p, q), np.maximum(p, q)
+
+
+def _overlap(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``(lo <= hi).all(axis=1)`` of (k, 4) rows, read as one 4-byte word per row (the
+    reduction over 4 columns is slow)."""
+    return (lo <= hi).view(np.uint32)[:, 0] == 0x01010101
+
+
+def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
+                 pid: np.ndarray, ei: np.ndarray, ej: np.ndarray, pts: np.ndarray,
+                 pts2: np.ndarray) -> None:
+    """Set ``out[todo[p]]`` of each polygon p with a meeting candidate pair (edges ``ei <
+    ej``, packed indices; edge e from ``pts[e]`` to ``pts2[e]``) to its first meeting
+    pair, crossings before touches, as :func:`segments_meet` computes and orders them."""
+    if not ei.size:
+        return
+    m = len(ei)
+    # the 4 orientations of segments_meet at once, with its arithmetic: d1, d2, d3, d4
+    e = np.concatenate((ei, ei, ej, ej))
+    q = np.concatenate((np.take(pts, ej, axis=0), np.take(pts2, ej, axis=0),
+                        np.take(pts, ei, axis=0), np.take(pts2, ei, axis=0)))
+    a = np.take(pts, e, axis=0)
+    d, r = np.take(pts2, e, axis=0) - a, q - a
+    d1, d2, d3, d4 = np.sign(d[:, 0] * r[:, 1] - d[:, 1] * r[:, 0]).reshape(4, m)
+    owner = pid[ei]
+    total = len(pid)
+    decided = np.zeros(len(first), bool)
+    for kind, hit in (("cross", (d1 * d2 < 0) & (d3 * d4 < 0)),
+                      ("touch", (d1 * d2 <= 0) & (d3 * d4 <= 0))):
+        hit &= ~decided[owner]
+        if not hit.any():
+            continue
+        key = np.sort(ei[hit] * total + ej[hit])  # by polygon, then i, then j
+        gi = key // total
+        o = pid[gi]
+        i, j = gi - first[o], key % total - first[o]
+        lead = np.ones(len(o), bool)
+        lead[1:] = o[1:] != o[:-1]
+        for poly, a_, b_ in zip(o[lead].tolist(), i[lead].tolist(), j[lead].tolist(),
+                                strict=True):
+            out[int(todo[poly])] = (kind, a_, b_)
+        decided[o[lead]] = True
+
+
+#: A polygon with more pairs of chains than this many per edge (a zig-zag) takes the grid.
+_CHAIN_PAIRS_PER_EDGE = 8
+#: Runs of two chains are halved until they make at most this many pairs of edges.
+_LEAF_PAIRS = 4
+_CROSS_PER_EDGE = 0.1
+_PARTS = 4
+
+
+def _meets_grid(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     """:func:`segments_meet` of each polygon of ``pts`` (finite float64, no repeated
     vertex; the polygons one after another, ``ns`` vertices each), the same answers. Each
     polygon is laid on a grid of square cells (side: its mean edge extent); an edge is
@@ -238,7 +444,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
         for k in np.flatnonzero(crowded).tolist():
             out[int(todo[k])] = segments_meet(pts[first[k]:first[k] + ns[k]])
         rest = np.flatnonzero(~crowded)
-        for k, meet in zip(rest.tolist(), _meets_packed(pts[~crowded[pid]], ns[rest]),
+        for k, meet in zip(rest.tolist(), _meets_grid(pts[~crowded[pid]], ns[rest]),
                            strict=True):
             out[int(todo[k])] = meet
         return out
@@ -267,29 +473,5 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     once = at == base[ei] + ky * ncol[ei] + kx
     ei, ej = ei[once], ej[once]
     ei, ej = np.minimum(ei, ej), np.maximum(ei, ej)
-    if not ei.size:
-        return out
-    dx, dy = x2 - x, y2 - y
-
-    def orient(e: np.ndarray, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
-        return np.sign(dx[e] * (qy - y[e]) - dy[e] * (qx - x[e]))
-
-    d1, d2 = orient(ei, x[ej], y[ej]), orient(ei, x2[ej], y2[ej])
-    d3, d4 = orient(ej, x[ei], y[ei]), orient(ej, x2[ei], y2[ei])
-    owner = pid[ei]
-    decided = np.zeros(len(ns), bool)
-    for kind, hit in (("cross", (d1 * d2 < 0) & (d3 * d4 < 0)),
-                      ("touch", (d1 * d2 <= 0) & (d3 * d4 <= 0))):
-        hit &= ~decided[owner]
-        if not hit.any():
-            continue
-        o, i, j = owner[hit], ei[hit] - first[owner[hit]], ej[hit] - first[owner[hit]]
-        s = np.lexsort((j, i, o))
-        o, i, j = o[s], i[s], j[s]
-        lead = np.ones(len(o), bool)
-        lead[1:] = o[1:] != o[:-1]
-        for poly, a, b in zip(o[lead].tolist(), i[lead].tolist(), j[lead].tolist(),
-                              strict=True):
-            out[int(todo[poly])] = (kind, a, b)
-        decided[o[lead]] = True
+    _first_meets(out, todo, first, pid, ei, ej, pts, pts[nxt])
     return out
