@@ -4,11 +4,16 @@
 first (the reference, written plainly: a sweep over the edges' x extents).
 :func:`polygon_facts` gives, for every polygon of a list, the same answers as the
 per-polygon checks (distinct vertices, collinearity, repeated vertices, the first meeting
-edge pair, the extent), in a fixed number of whole-array operations over all of them: on a
-file of a few hundred polygons of ~240 vertices the per-polygon numpy calls, not the
-arithmetic, were the cost. Where a polygon is unusual (fewer than 3 distinct vertices,
-every vertex on the line of the first two, non-finite or very long edges) its answer comes
-from the per-polygon code, so the answers are always those of the plain version.
+edge pair, the extent), in whole-array operations over all of them (their number grows
+with the log of the longest monotone run, not with the polygons): on a file of a few
+hundred polygons of ~240 vertices the per-polygon numpy calls, not the arithmetic, were
+the cost. The meeting-edge search cuts each outline into monotone chains (x steps of one
+sign, y steps too), whose non-adjacent edges cannot meet, and tests only the pairs of
+edges of different chains whose boxes overlap, which are the pairs the sweep tests;
+zig-zags (very many chains) take a grid of cells instead. Where a polygon is unusual
+(fewer than 3 distinct vertices, every vertex on the line of the first two, non-finite
+coordinates, a coordinate span that overflows, or on the grid very long edges) its answer
+comes from the per-polygon code, so the answers are always those of the plain version.
 """
 
 from __future__ import annotations
@@ -211,10 +216,14 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     quadrant, so the boxes of two non-adjacent edges of it are disjoint (they would share
     a corner only if a vertex repeated) and the sweep never tests them, and the box of
     any run of its edges is the box of the run's two end vertices. The candidates are the
-    pairs of edges of different chains whose boxes overlap, found by halving both runs of
-    each pair of runs whose boxes overlap, from whole chains down to a few edges each:
-    exactly the pairs the sweep tests. Polygons with more chains than
-    ``_CHAIN_PAIRS_PER_EDGE`` allows (zig-zags) take the grid of :func:`_meets_grid`."""
+    pairs of edges of different chains whose boxes overlap: pairs of chains from a sweep
+    over their x extents, kept when their boxes overlap (and, for chains that follow each
+    other, when more than their shared corner does); then both runs of each pair are cut
+    into parts and the pairs of parts whose boxes overlap kept, down to a few edges each,
+    whose pairs are filtered by their own boxes: exactly the pairs the sweep tests.
+    Polygons with more pairs of chains than ``_CHAIN_PAIRS_PER_EDGE`` allows (zig-zags)
+    take the grid of :func:`_meets_grid`, those whose coordinate span overflows
+    :func:`segments_meet`."""
     out: list[Meet | None] = [None] * len(ns)
     todo = np.flatnonzero(ns >= 4)  # a triangle has no non-adjacent edges
     if not todo.size:
@@ -260,8 +269,11 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     # maybe a few more), then those whose boxes overlap, as (a, b), a < b
     pxmin = np.minimum.reduceat(x, first)
     span = np.maximum.reduceat(x, first) - pxmin
-    grid = ~((span > 0) & (span < np.inf))  # the key needs a finite span (> 0: area)
-    span = np.where(grid, 1.0, span)[cpoly]
+    yspan = np.maximum.reduceat(y, first) - np.minimum.reduceat(y, first)
+    # the key needs a finite span (> 0: the polygon has area), and so does the grid
+    alone = ~((span > 0) & (span < np.inf) & (yspan < np.inf))
+    span = np.where(alone, 1.0, span)[cpoly]
+    grid = alone.copy()
     base = 4.0 * cpoly
     key = base + (clo[:, 0] - pxmin[cpoly]) / span
     order = np.argsort(key, kind="stable")
@@ -340,6 +352,9 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     r, t = np.take(w, ej, axis=0), np.take(w2, ej, axis=0)
     near = _overlap(np.minimum(p, q), np.maximum(r, t))
     _first_meets(out, todo, first, pid, ei[near], ej[near], pts, pts2)
+    for g in np.flatnonzero(alone).tolist():
+        out[int(todo[g])] = segments_meet(pts[first[g]:first[g] + ns[g]])
+    grid &= ~alone
     if grid.any():
         rest = np.flatnonzero(grid)
         others = _meets_grid(np.compress(grid[pid], pts, axis=0), ns[rest])
