@@ -151,9 +151,10 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
     vertex on the line of the first two)."""
     ns = np.array([len(p) for p in polys], np.intp)
     first = np.concatenate(([0], np.cumsum(ns)[:-1])).astype(np.intp)
-    pts = np.concatenate(polys)
+    pts = np.ascontiguousarray(np.concatenate(polys))  # the readers' points may be F-order
     x, y = pts[:, 0], pts[:, 1]
-    finite = np.logical_and.reduceat(np.isfinite(x) & np.isfinite(y), first)
+    finite = np.logical_and.reduceat(np.isfinite(pts).all(axis=1), first) \
+        if not np.isfinite(pts).all() else np.ones(len(polys), bool)
     if not finite.all():
         out: list[PolygonFacts | None] = [None] * len(polys)
         fin = np.flatnonzero(finite).tolist()
@@ -162,19 +163,19 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
                 out[k] = f
         return out
     pid = np.repeat(np.arange(len(polys)), ns)
-    x0, y0 = x[first][pid], y[first][pid]
     # a vertex off the line through the first two (as collinear() computes it) makes the
     # polygon usual: it differs from both (their own terms are exactly 0), and they differ
     # (else every term is 0), so there are 3 distinct vertices and the area is not 0
-    rx, ry = x - x0, y - y0
+    rx, ry = x - np.repeat(x[first], ns), y - np.repeat(y[first], ns)
     second = first + 1
-    off_line = (rx * ry[second][pid] - ry * rx[second][pid]) != 0
+    off_line = (rx * np.repeat(ry[second], ns) - ry * np.repeat(rx[second], ns)) != 0
     fine = np.logical_or.reduceat(off_line, first)
-    # repeats: a vertex equal to the one before, cyclically
-    prev = np.arange(-1, len(x) - 1)
-    prev[first] = first + ns - 1
-    keep = (x != x[prev]) | (y != y[prev])
-    kept = np.add.reduceat(keep.astype(np.intp), first)
+    # repeats: a vertex equal to the one before, cyclically (as complex: both coordinates)
+    z = pts.view(np.complex128)[:, 0]
+    keep = np.empty(len(z), bool)
+    keep[1:] = z[1:] != z[:-1]
+    keep[first] = z[first] != z[first + ns - 1]
+    kept = np.add.reduceat(keep, first, dtype=np.intp)
     xmin, xmax = np.minimum.reduceat(x, first), np.maximum.reduceat(x, first)
     ymin, ymax = np.minimum.reduceat(y, first), np.maximum.reduceat(y, first)
     cleans = np.flatnonzero(fine)
@@ -393,24 +394,20 @@ def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
     a = np.take(pts, e, axis=0)
     d, r = np.take(pts2, e, axis=0) - a, q - a
     d1, d2, d3, d4 = np.sign(d[:, 0] * r[:, 1] - d[:, 1] * r[:, 0]).reshape(4, m)
+    p12, p34 = d1 * d2, d3 * d4
+    hit = (p12 <= 0) & (p34 <= 0)  # a touch; a cross when both are < 0
+    ei, ej = ei[hit], ej[hit]
+    touch = ((p12[hit] < 0) & (p34[hit] < 0)) ^ True
     owner = pid[ei]
-    total = len(pid)
-    decided = np.zeros(len(first), bool)
-    for kind, hit in (("cross", (d1 * d2 < 0) & (d3 * d4 < 0)),
-                      ("touch", (d1 * d2 <= 0) & (d3 * d4 <= 0))):
-        hit &= ~decided[owner]
-        if not hit.any():
-            continue
-        key = np.sort(ei[hit] * total + ej[hit])  # by polygon, then i, then j
-        gi = key // total
-        o = pid[gi]
-        i, j = gi - first[o], key % total - first[o]
-        lead = np.ones(len(o), bool)
-        lead[1:] = o[1:] != o[:-1]
-        for poly, a_, b_ in zip(o[lead].tolist(), i[lead].tolist(), j[lead].tolist(),
-                                strict=True):
-            out[int(todo[poly])] = (kind, a_, b_)
-        decided[o[lead]] = True
+    s = np.lexsort((ej, ei, touch, owner))  # per polygon: crossings first, then by (i, j)
+    owner, ei, ej, touch = owner[s], ei[s], ej[s], touch[s]
+    lead = np.ones(len(owner), bool)
+    lead[1:] = owner[1:] != owner[:-1]
+    o = owner[lead]
+    for poly, a_, b_, t in zip(o.tolist(), (ei[lead] - first[o]).tolist(),
+                               (ej[lead] - first[o]).tolist(), touch[lead].tolist(),
+                               strict=True):
+        out[int(todo[poly])] = ("touch" if t else "cross", a_, b_)
 
 
 #: A polygon with more pairs of chains than this many per edge (a zig-zag) takes the grid.
