@@ -238,7 +238,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     pid = np.repeat(np.arange(n_poly), ns)
     nxt = np.arange(1, total_edges + 1)
     nxt[first + ns - 1] = first  # each polygon's last edge closes it
-    pts2 = np.take(pts, nxt, axis=0)  # np.take: row fancy indexing is several times slower
+    pts2 = pts.take(nxt, axis=0)  # take: row fancy indexing is several times slower
     x2, y2 = pts2[:, 0], pts2[:, 1]
     # a chain ends before an edge whose x (or y) step has the other sign than the last
     # non-zero x (or y) step before it in the polygon (sometimes earlier than needed)
@@ -246,7 +246,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     brk = np.zeros(total_edges, bool)
     brk[first] = True
     for a, b in ((x, x2), (y, y2)):
-        moves = np.flatnonzero(a != b)
+        moves = (a != b).nonzero()[0]
         up = b[moves] > a[moves]
         turn = (up[1:] != up[:-1]) & (start[moves[1:]] <= moves[:-1])  # same polygon
         brk[moves[1:][turn]] = True
@@ -259,8 +259,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     w = np.empty((total_edges, 2), np.complex128)
     w.T[0], w.T[1] = z, -z
     w = w.view(np.float64)
-    w2 = np.take(w, nxt, axis=0)
-    p, q = np.take(w, cs, axis=0), np.take(w2, ce - 1, axis=0)
+    p, q = w.take(cs, axis=0), w.take(nxt[ce - 1], axis=0)
     clo, chi = np.minimum(p, q), np.maximum(p, q)
     cpoly = pid[cs]
     pchain = np.searchsorted(cs, first)  # each polygon's first chain
@@ -288,7 +287,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     ca = order[pos]
     cb = order[pos + 1 + np.arange(len(pos)) - np.repeat(np.cumsum(later) - later, later)]
     ca, cb = np.minimum(ca, cb), np.maximum(ca, cb)
-    meet = _overlap(np.take(clo, ca, axis=0), np.take(chi, cb, axis=0))
+    meet = _overlap(clo.take(ca, axis=0), chi.take(cb, axis=0))
     ca, cb = ca[meet], cb[meet]
     a0, na, b0, nb = cs[ca], ce[ca] - cs[ca], cs[cb], ce[cb] - cs[cb]
     # chains that follow each other share a vertex, so their boxes always overlap; their
@@ -304,15 +303,16 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
         # (an empty rest, of a 1-edge chain, gives a box that is not used)
         ra0 = np.minimum(np.where(follow, a0, a0 + 1), total_edges - 1)
         rb0 = np.minimum(np.where(follow, b0 + 1, b0), total_edges - 1)
-        lo_a = _run_lo_hi(w, w2, ra0, ra0 + na - 1)[0]
-        hi_b = _run_lo_hi(w, w2, rb0, rb0 + nb - 1)[1]
-        clean = one & ((na == 1) | ~_overlap(lo_a, np.take(chi, cb, axis=0))) \
-            & ((nb == 1) | ~_overlap(np.take(clo, ca, axis=0), hi_b))
+        lo_a = _run_lo_hi(w, nxt, ra0, ra0 + na - 1)[0]
+        hi_b = _run_lo_hi(w, nxt, rb0, rb0 + nb - 1)[1]
+        clean = one & ((na == 1) | ~_overlap(lo_a, chi.take(cb, axis=0))) \
+            & ((nb == 1) | ~_overlap(clo.take(ca, axis=0), hi_b))
         rest = ~clean
         a0, na, b0, nb = a0[rest], na[rest], b0[rest], nb[rest]
     leaves: list[tuple[np.ndarray, ...]] = []
     budget = _CROSS_PER_EDGE * total_edges
     cut = np.arange(_PARTS + 1)[:, None]
+    along_a, along_b = np.zeros((_PARTS, 1, 1), np.intp), np.zeros((1, _PARTS, 1), np.intp)
     while True:
         pairs = na * nb
         if pairs.sum() <= budget:  # few enough: all pairs of edges of these runs
@@ -327,19 +327,17 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
         # of parts whose boxes overlap
         ai, bi = a0 + na * cut // _PARTS, b0 + nb * cut // _PARTS  # (parts + 1, k) bounds
         # the vertices at the bounds: the first of each part's first edge, then the last
-        va = np.concatenate((np.take(w, ai[:-1].ravel(), axis=0),
-                             np.take(w2, ai[-1] - 1, axis=0))).reshape(_PARTS + 1, -1, 4)
-        vb = np.concatenate((np.take(w, bi[:-1].ravel(), axis=0),
-                             np.take(w2, bi[-1] - 1, axis=0))).reshape(_PARTS + 1, -1, 4)
+        va = np.concatenate((w.take(ai[:-1].ravel(), axis=0),
+                             w.take(nxt[ai[-1] - 1], axis=0))).reshape(_PARTS + 1, -1, 4)
+        vb = np.concatenate((w.take(bi[:-1].ravel(), axis=0),
+                             w.take(nxt[bi[-1] - 1], axis=0))).reshape(_PARTS + 1, -1, 4)
         lo = np.minimum(va[:-1], va[1:])[:, None]
         hi = np.maximum(vb[:-1], vb[1:])[None, :]
-        la, lb = np.diff(ai, axis=0)[:, None], np.diff(bi, axis=0)[None, :]
+        la, lb = (ai[1:] - ai[:-1])[:, None], (bi[1:] - bi[:-1])[None, :]
         keep = ((lo <= hi).view(np.uint32)[..., 0] == 0x01010101) & (la > 0) & (lb > 0)
-        shape = keep.shape
-        a0 = np.broadcast_to(ai[:-1][:, None], shape)[keep]
-        na = np.broadcast_to(la, shape)[keep]
-        b0 = np.broadcast_to(bi[:-1][None, :], shape)[keep]
-        nb = np.broadcast_to(lb, shape)[keep]
+        # (adding zeros spreads a part over the pairs it is in, cheaper than broadcast_to)
+        a0, na = (ai[:-1][:, None] + along_b)[keep], (la + along_b)[keep]
+        b0, nb = (bi[:-1][None, :] + along_a)[keep], (lb + along_a)[keep]
     la0, lna, lb0, lnb = (np.concatenate(c) for c in zip(*leaves, strict=True))
     cnt = lna * lnb
     run = np.repeat(np.arange(len(cnt)), cnt)
@@ -349,8 +347,8 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     gap = ej - ei  # the runs of a pair: the first of an earlier chain
     near = (gap > 1) & (gap != ns[pid[ei]] - 1)
     ei, ej = ei[near], ej[near]
-    p, q = np.take(w, ei, axis=0), np.take(w2, ei, axis=0)
-    r, t = np.take(w, ej, axis=0), np.take(w2, ej, axis=0)
+    p, q = w.take(ei, axis=0), w.take(nxt[ei], axis=0)
+    r, t = w.take(ej, axis=0), w.take(nxt[ej], axis=0)
     near = _overlap(np.minimum(p, q), np.maximum(r, t))
     _first_meets(out, todo, first, pid, ei[near], ej[near], pts, pts2)
     for g in np.flatnonzero(alone).tolist():
@@ -364,11 +362,11 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     return out
 
 
-def _run_lo_hi(w: np.ndarray, w2: np.ndarray, s: np.ndarray,
+def _run_lo_hi(w: np.ndarray, nxt: np.ndarray, s: np.ndarray,
                e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Box rows (lo, hi) of the runs [s, e) of edges of chains (not empty): those of
     their first and last vertices."""
-    p, q = np.take(w, s, axis=0), np.take(w2, e - 1, axis=0)
+    p, q = w.take(s, axis=0), w.take(nxt[e - 1], axis=0)
     return np.minimum(p, q), np.maximum(p, q)
 
 
@@ -389,10 +387,10 @@ def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
     m = len(ei)
     # the 4 orientations of segments_meet at once, with its arithmetic: d1, d2, d3, d4
     e = np.concatenate((ei, ei, ej, ej))
-    q = np.concatenate((np.take(pts, ej, axis=0), np.take(pts2, ej, axis=0),
-                        np.take(pts, ei, axis=0), np.take(pts2, ei, axis=0)))
-    a = np.take(pts, e, axis=0)
-    d, r = np.take(pts2, e, axis=0) - a, q - a
+    q = np.concatenate((pts.take(ej, axis=0), pts2.take(ej, axis=0),
+                        pts.take(ei, axis=0), pts2.take(ei, axis=0)))
+    a = pts.take(e, axis=0)
+    d, r = pts2.take(e, axis=0) - a, q - a
     d1, d2, d3, d4 = np.sign(d[:, 0] * r[:, 1] - d[:, 1] * r[:, 0]).reshape(4, m)
     p12, p34 = d1 * d2, d3 * d4
     hit = (p12 <= 0) & (p34 <= 0)  # a touch; a cross when both are < 0
