@@ -135,7 +135,8 @@ def polygon_facts(polys: list[np.ndarray]) -> list[PolygonFacts]:
     """:func:`facts_of` of each polygon (N_k, 2) of ``polys``, the same answers, computed
     for all at once (module docstring)."""
     out: list[PolygonFacts | None] = [None] * len(polys)
-    usual = [k for k, p in enumerate(polys) if len(p) >= 3 and p.dtype == np.float64]
+    usual = [k for k, p in enumerate(polys)
+             if len(p) >= 3 and p.dtype == np.float64 and p.shape[1:] == (2,)]
     for k in set(range(len(polys))) - set(usual):
         out[k] = facts_of(polys[k])
     if usual:
@@ -151,7 +152,8 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
     vertex on the line of the first two)."""
     ns = np.array([len(p) for p in polys], np.intp)
     first = np.concatenate(([0], np.cumsum(ns)[:-1])).astype(np.intp)
-    pts = np.ascontiguousarray(np.concatenate(polys))  # the readers' points may be F-order
+    pts = np.concatenate(polys, out=np.empty((int(ns.sum()), 2)))  # C order (the reader's
+    # points are in F order; rows are what the meeting-edge search takes)
     x, y = pts[:, 0], pts[:, 1]
     finite = np.logical_and.reduceat(np.isfinite(pts).all(axis=1), first) \
         if not np.isfinite(pts).all() else np.ones(len(polys), bool)
@@ -256,9 +258,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     # the box of a run of a chain is the elementwise min (lo) and max (hi) of these rows
     # of its end vertices; two boxes overlap exactly when lo_1 <= hi_2 in all 4 columns
     z = pts.view(np.complex128)[:, 0]  # (x, y) and (-x, -y) side by side, fast
-    w = np.empty((total_edges, 2), np.complex128)
-    w.T[0], w.T[1] = z, -z
-    w = w.view(np.float64)
+    w = np.stack((z, -z), axis=1).view(np.float64)
     p, q = w.take(cs, axis=0), w.take(nxt[ce - 1], axis=0)
     clo, chi = np.minimum(p, q), np.maximum(p, q)
     cpoly = pid[cs]
@@ -312,7 +312,6 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     leaves: list[tuple[np.ndarray, ...]] = []
     budget = _CROSS_PER_EDGE * total_edges
     cut = np.arange(_PARTS + 1)[:, None]
-    along_a, along_b = np.zeros((_PARTS, 1, 1), np.intp), np.zeros((1, _PARTS, 1), np.intp)
     while True:
         pairs = na * nb
         if pairs.sum() <= budget:  # few enough: all pairs of edges of these runs
@@ -327,17 +326,17 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
         # of parts whose boxes overlap
         ai, bi = a0 + na * cut // _PARTS, b0 + nb * cut // _PARTS  # (parts + 1, k) bounds
         # the vertices at the bounds: the first of each part's first edge, then the last
-        va = np.concatenate((w.take(ai[:-1].ravel(), axis=0),
-                             w.take(nxt[ai[-1] - 1], axis=0))).reshape(_PARTS + 1, -1, 4)
-        vb = np.concatenate((w.take(bi[:-1].ravel(), axis=0),
-                             w.take(nxt[bi[-1] - 1], axis=0))).reshape(_PARTS + 1, -1, 4)
+        va, vb = ai.copy(), bi.copy()
+        va[-1], vb[-1] = nxt[ai[-1] - 1], nxt[bi[-1] - 1]
+        va = w.take(va.ravel(), axis=0).reshape(_PARTS + 1, -1, 4)
+        vb = w.take(vb.ravel(), axis=0).reshape(_PARTS + 1, -1, 4)
         lo = np.minimum(va[:-1], va[1:])[:, None]
         hi = np.maximum(vb[:-1], vb[1:])[None, :]
-        la, lb = (ai[1:] - ai[:-1])[:, None], (bi[1:] - bi[:-1])[None, :]
-        keep = ((lo <= hi).view(np.uint32)[..., 0] == 0x01010101) & (la > 0) & (lb > 0)
-        # (adding zeros spreads a part over the pairs it is in, cheaper than broadcast_to)
-        a0, na = (ai[:-1][:, None] + along_b)[keep], (la + along_b)[keep]
-        b0, nb = (bi[:-1][None, :] + along_a)[keep], (lb + along_a)[keep]
+        la, lb = ai[1:] - ai[:-1], bi[1:] - bi[:-1]
+        keep = ((lo <= hi).view(np.uint32)[..., 0] == 0x01010101) \
+            & (la > 0)[:, None] & (lb > 0)[None, :]
+        pa, pb, run = keep.nonzero()  # part of A, part of B, pair of runs
+        a0, na, b0, nb = ai[pa, run], la[pa, run], bi[pb, run], lb[pb, run]
     la0, lna, lb0, lnb = (np.concatenate(c) for c in zip(*leaves, strict=True))
     cnt = lna * lnb
     run = np.repeat(np.arange(len(cnt)), cnt)
