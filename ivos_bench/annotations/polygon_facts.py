@@ -155,9 +155,8 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
     pts = np.concatenate(polys, out=np.empty((int(ns.sum()), 2)))  # C order (the reader's
     # points are in F order; rows are what the meeting-edge search takes)
     x, y = pts[:, 0], pts[:, 1]
-    finite = np.logical_and.reduceat(np.isfinite(pts).all(axis=1), first) \
-        if not np.isfinite(pts).all() else np.ones(len(polys), bool)
-    if not finite.all():
+    if not np.isfinite(pts).all():
+        finite = np.logical_and.reduceat(np.isfinite(pts).all(axis=1), first)
         out: list[PolygonFacts | None] = [None] * len(polys)
         fin = np.flatnonzero(finite).tolist()
         if fin:
@@ -166,11 +165,12 @@ def _usual_facts(polys: list[np.ndarray]) -> list[PolygonFacts | None]:
         return out
     pid = np.repeat(np.arange(len(polys)), ns)
     # a vertex off the line through the first two (as collinear() computes it) makes the
-    # polygon usual: it differs from both (their own terms are exactly 0), and they differ
-    # (else every term is 0), so there are 3 distinct vertices and the area is not 0
+    # polygon usual: it differs from both (their own terms are 0 or, on overflow, NaN,
+    # which counts as on the line here), and they differ (else every term is 0 or NaN),
+    # so there are 3 distinct vertices and the area is not 0
     rx, ry = x - np.repeat(x[first], ns), y - np.repeat(y[first], ns)
     second = first + 1
-    off_line = (rx * np.repeat(ry[second], ns) - ry * np.repeat(rx[second], ns)) != 0
+    off_line = np.abs(rx * np.repeat(ry[second], ns) - ry * np.repeat(rx[second], ns)) > 0
     fine = np.logical_or.reduceat(off_line, first)
     # repeats: a vertex equal to the one before, cyclically (as complex: both coordinates)
     z = pts.view(np.complex128)[:, 0]
@@ -272,13 +272,15 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     yspan = np.maximum.reduceat(y, first) - np.minimum.reduceat(y, first)
     # the key needs a finite span (> 0: the polygon has area), and so does the grid
     alone = ~((span > 0) & (span < np.inf) & (yspan < np.inf))
-    span = np.where(alone, 1.0, span)[cpoly]
     grid = alone.copy()
+    # key: 4 * polygon + (x - its xmin) / its span, in [4 p, 4 p + 1] (0 where alone)
+    span, lone = np.where(alone, 1.0, span)[cpoly], alone[cpoly]
     base = 4.0 * cpoly
-    key = base + (clo[:, 0] - pxmin[cpoly]) / span
+    key = base + np.where(lone, 0.0, (clo[:, 0] - pxmin[cpoly]) / span)
     order = np.argsort(key, kind="stable")
     key = key[order]
-    reach = np.searchsorted(key, (base + (chi[:, 0] - pxmin[cpoly]) / span)[order], "right")
+    reach = np.searchsorted(
+        key, (base + np.where(lone, 0.0, (chi[:, 0] - pxmin[cpoly]) / span))[order], "right")
     later = reach - np.arange(1, n_chain + 1)
     # (the order keeps each polygon's chains where they were: cpoly is also theirs)
     grid |= np.bincount(cpoly, later, n_poly) > _CHAIN_PAIRS_PER_EDGE * ns

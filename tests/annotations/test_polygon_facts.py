@@ -4,6 +4,7 @@ distinct vertices, collinearity, repeats, the first meeting edge pair, the exten
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -52,6 +53,7 @@ def test_non_finite_and_other_dtypes_are_answered_one_by_one() -> None:
 # outlines traced from masks: axis-aligned steps (0 repeats a vertex, a step back makes a
 # spike or a retraced edge); the closing edge may be diagonal
 step = st.tuples(st.booleans(), st.integers(-3, 3))
+extreme = st.sampled_from([-1e308, -1e300, -1.0, -5e-324, 0.0, 5e-324, 1.0, 2.0, 1e300, 1e308])
 
 
 def _walk(steps: list[tuple[bool, int]]) -> np.ndarray:
@@ -95,6 +97,16 @@ def test_near_misses_of_monotone_runs(steps: list[tuple[int, int]], gap: int) ->
     assert polygon_facts(arrays) == [facts_of(a) for a in arrays]
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # overflow, as in facts_of itself
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.lists(st.tuples(extreme, extreme), min_size=3, max_size=12), min_size=1,
+                max_size=5))
+def test_extreme_coordinates(polys: list[list[tuple[float, float]]]) -> None:
+    """Differences and products that overflow (inf, then NaN) or underflow."""
+    arrays = [np.array(p, np.float64) for p in polys]
+    assert repr(polygon_facts(arrays)) == repr([facts_of(a) for a in arrays])
+
+
 def test_named_shapes() -> None:
     figure_eight = [[0, 0], [2, 2], [4, 0], [4, 4], [2, 2], [0, 4]]  # touches itself at (2, 2)
     bow_tie = [[0, 0], [4, 4], [4, 0], [0, 4]]
@@ -105,10 +117,13 @@ def test_named_shapes() -> None:
     wrap = [[0, 0], [3, 0], [3, 1], [1, 1], [1, 0.0], [1, -1], [-1, -1], [-1, 0]]
     stair = [[x, x + s] for x in range(12) for s in (0, 1)]
     ladder = stair + [[x + 1, x] for x in range(11, -1, -1) for _ in (0,)]
+    # spans that overflow: the grid cannot take them; 0 * inf is NaN in the area test
     huge = [[-1e308, 0], [1e308, 0], [1e308, 1], [0, -1], [-1e308, 1]]
+    two_huge = [[-1e308, 0], [-1e308, 0], [1e308, 0]]
+    tall = [[0, -1e308], [0, 1e308], [1, -1e308], [0, 5]]
     shapes = [np.array(s, np.float64) for s in (figure_eight, bow_tie, retraced,
                                                  vertex_on_edge, spike, wrap, stair,
-                                                 ladder, huge)]
+                                                 ladder, huge, two_huge, tall)]
     got = polygon_facts(shapes)
     assert got == [facts_of(s) for s in shapes]
     assert got[1].meet == ("cross", 0, 2)
