@@ -299,7 +299,7 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
     ends = pchain[pa] + pnum[pa] - 1
     follow = cb == ca + 1
     wrap = (ca == pchain[pa]) & (cb == ends)  # the last chain closes onto the first
-    one = follow != wrap  # (with only 2 chains they meet at both ends: left to the halving)
+    one = follow != wrap  # (2 chains meet at both ends: left to the parts below)
     if one.any():
         # the rest of A: all but its last edge (follow) or its first (wrap); B the other way
         # (an empty rest, of a 1-edge chain, gives a box that is not used)
@@ -365,8 +365,8 @@ def _meets_packed(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
 
 def _run_lo_hi(w: np.ndarray, nxt: np.ndarray, s: np.ndarray,
                e: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Box rows (lo, hi) of the runs [s, e) of edges of chains (not empty): those of
-    their first and last vertices."""
+    """Box rows (lo, hi) of the runs [s, e) of edges of chains: those of their first and
+    last vertices (for an empty run, a box not to be used)."""
     p, q = w.take(s, axis=0), w.take(nxt[e - 1], axis=0)
     return np.minimum(p, q), np.maximum(p, q)
 
@@ -411,10 +411,13 @@ def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
 
 #: A polygon with more pairs of chains than this many per edge (a zig-zag) takes the grid.
 _CHAIN_PAIRS_PER_EDGE = 8
-#: Runs of two chains are halved until they make at most this many pairs of edges.
+#: A pair of runs is cut into _PARTS x _PARTS pairs of parts while it makes more than
+#: _LEAF_PAIRS pairs of edges, and all pairs are cut until they make at most
+#: _CROSS_PER_EDGE pairs of edges per edge of the file together (then every pair of edges
+#: of them is a candidate; measured on traced outlines: flat around these values).
+_PARTS = 4
 _LEAF_PAIRS = 4
 _CROSS_PER_EDGE = 0.1
-_PARTS = 4
 
 
 def _meets_grid(pts: np.ndarray, ns: np.ndarray) -> list[Meet | None]:
