@@ -377,6 +377,20 @@ def _overlap(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return (lo <= hi).view(np.uint32)[:, 0] == 0x01010101
 
 
+def _orient_products(z: np.ndarray, z2: np.ndarray, ei: np.ndarray,
+                     ej: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(d1 * d2, d3 * d4)`` of :func:`segments_meet` for the pairs (ei, ej) of edges from
+    ``z`` to ``z2`` (complex points), with its arithmetic: crossing where both are < 0."""
+    m = len(ei)
+    e = np.concatenate((ei, ei, ej, ej))
+    q = np.concatenate((z.take(ej), z2.take(ej), z.take(ei), z2.take(ei)))
+    a, b = z.take(e), z2.take(e)
+    ax, ay = a.real, a.imag
+    dx, dy = b.real - ax, b.imag - ay
+    d1, d2, d3, d4 = np.sign(dx * (q.imag - ay) - dy * (q.real - ax)).reshape(4, m)
+    return d1 * d2, d3 * d4
+
+
 def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
                  pid: np.ndarray, ei: np.ndarray, ej: np.ndarray, pts: np.ndarray,
                  pts2: np.ndarray) -> None:
@@ -385,28 +399,31 @@ def _first_meets(out: list[Meet | None], todo: np.ndarray, first: np.ndarray,
     pair, crossings before touches, as :func:`segments_meet` computes and orders them."""
     if not ei.size:
         return
-    m = len(ei)
-    # the 4 orientations of segments_meet at once, with its arithmetic: d1, d2, d3, d4
-    e = np.concatenate((ei, ei, ej, ej))
-    q = np.concatenate((pts.take(ej, axis=0), pts2.take(ej, axis=0),
-                        pts.take(ei, axis=0), pts2.take(ei, axis=0)))
-    a = pts.take(e, axis=0)
-    d, r = pts2.take(e, axis=0) - a, q - a
-    d1, d2, d3, d4 = np.sign(d[:, 0] * r[:, 1] - d[:, 1] * r[:, 0]).reshape(4, m)
-    p12, p34 = d1 * d2, d3 * d4
-    hit = (p12 <= 0) & (p34 <= 0)  # a touch; a cross when both are < 0
-    ei, ej = ei[hit], ej[hit]
-    touch = ((p12[hit] < 0) & (p34[hit] < 0)) ^ True
-    owner = pid[ei]
-    s = np.lexsort((ej, ei, touch, owner))  # per polygon: crossings first, then by (i, j)
-    owner, ei, ej, touch = owner[s], ei[s], ej[s], touch[s]
+    # points as complex numbers: both coordinates in one contiguous gather
+    z = np.ascontiguousarray(pts).view(np.complex128)[:, 0]
+    z2 = np.ascontiguousarray(pts2).view(np.complex128)[:, 0]
+    step = 1 << 16  # in slices, so that the temporaries of many candidates stay small
+    p12, p34 = (np.concatenate(c) for c in zip(*(
+        _orient_products(z, z2, ei[k:k + step], ej[k:k + step])
+        for k in range(0, len(ei), step)), strict=True))
+    cross = (p12 < 0) & (p34 < 0)
+    hit = (p12 <= 0) & (p34 <= 0)  # a touch
+    # a polygon's crossings if it has any, else its touches; the first by (i, j): packed,
+    # ei * total + ej orders by polygon too
+    total = len(pid)
+    crossed = np.zeros(len(first), bool)
+    crossed[pid[ei[cross]]] = True
+    hit = np.where(crossed[pid[ei]], cross, hit)
+    key = np.sort(ei[hit] * total + ej[hit])
+    gi = key // total
+    owner = pid[gi]
     lead = np.ones(len(owner), bool)
     lead[1:] = owner[1:] != owner[:-1]
-    o = owner[lead]
-    for poly, a_, b_, t in zip(o.tolist(), (ei[lead] - first[o]).tolist(),
-                               (ej[lead] - first[o]).tolist(), touch[lead].tolist(),
-                               strict=True):
-        out[int(todo[poly])] = ("touch" if t else "cross", a_, b_)
+    o, gi = owner[lead], gi[lead]
+    for poly, a_, b_, c in zip(o.tolist(), (gi - first[o]).tolist(),
+                               (key[lead] - gi * total - first[o]).tolist(),
+                               crossed[o].tolist(), strict=True):
+        out[int(todo[poly])] = ("cross" if c else "touch", a_, b_)
 
 
 #: A polygon with more pairs of chains than this many per edge (a zig-zag) takes the grid.
