@@ -9,7 +9,9 @@ of each VIA file are passed to ``polygon_facts`` file by file, as ``validate`` d
 baseline is ``ivos_bench/annotations/polygon_facts.py`` at git revision ``--baseline``
 (default: the commit before the monotone-chain search), loaded as a separate module.
 Both must give the same facts for every file (compared by repr) before anything is timed;
-then the two run interleaved in this one process and the minimum of ``--repeat`` is kept.
+then the two run interleaved in this one process, ``--repeat`` rounds: the ratios of the
+minima (wall and CPU time: the CPU time of this process is steadier on a loaded machine),
+and the median of the rounds' wall-time ratios.
 """
 
 from __future__ import annotations
@@ -76,11 +78,13 @@ def _baseline(rev: str) -> ModuleType:
     return module
 
 
-def _time(fn: Callable[[list[np.ndarray]], object], files: list[list[np.ndarray]]) -> float:
-    start = time.perf_counter()
+def _time(fn: Callable[[list[np.ndarray]], object],
+          files: list[list[np.ndarray]]) -> tuple[float, float]:
+    """Wall and CPU seconds of ``fn`` on every file."""
+    wall, cpu = time.perf_counter(), time.process_time()
     for polys in files:
         fn(polys)
-    return time.perf_counter() - start
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def main() -> None:
@@ -96,20 +100,26 @@ def main() -> None:
     for polys in files:
         if repr(old.polygon_facts(polys)) != repr(current.polygon_facts(polys)):
             raise SystemExit("the two versions disagree on a file: no timing")
-    best = {"baseline": float("inf"), "current": float("inf")}
+    runs: dict[str, list[tuple[float, float]]] = {"baseline": [], "current": []}
     for _ in range(args.repeat):
-        best["baseline"] = min(best["baseline"], _time(old.polygon_facts, files))
-        best["current"] = min(best["current"], _time(current.polygon_facts, files))
+        runs["baseline"].append(_time(old.polygon_facts, files))
+        runs["current"].append(_time(current.polygon_facts, files))
+    best = {name: min(t[0] for t in times) for name, times in runs.items()}
+    best_cpu = {name: min(t[1] for t in times) for name, times in runs.items()}
+    paired = sorted(b[0] / c[0] for b, c in zip(runs["baseline"], runs["current"], strict=True))
     n_poly = sum(len(p) for p in files)
     n_vert = sum(len(q) for p in files for q in p)
     load = " ".join(f"{v:.2f}" for v in os.getloadavg())
     print(f"{len(files)} VIA files, {n_poly} polygons, {n_vert} vertices; "
           f"CPU {cpu_model()}; load average {load}; min of {args.repeat}\n")
-    print("| version | time (s) | per vertex (ns) |")
-    print("|---|---|---|")
+    print("| version | wall time (s) | CPU time (s) | wall per vertex (ns) |")
+    print("|---|---|---|---|")
     for name, t in best.items():
-        print(f"| {name} | {t:.4f} | {t / n_vert * 1e9:.0f} |")
-    print(f"\nspeed-up: {best['baseline'] / best['current']:.2f}x (same facts for every file)")
+        print(f"| {name} | {t:.4f} | {best_cpu[name]:.4f} | {t / n_vert * 1e9:.0f} |")
+    print(f"\nspeed-up: {best['baseline'] / best['current']:.2f}x of the wall minima, "
+          f"{best_cpu['baseline'] / best_cpu['current']:.2f}x of the CPU minima; "
+          f"{paired[len(paired) // 2]:.2f}x the median of the {args.repeat} rounds' ratios "
+          f"({paired[0]:.2f}-{paired[-1]:.2f}); same facts for every file")
 
 
 if __name__ == "__main__":
