@@ -133,15 +133,17 @@ def _extent(pts: np.ndarray) -> tuple[float, float, float, float]:
 
 def polygon_facts(polys: list[np.ndarray]) -> list[PolygonFacts]:
     """:func:`facts_of` of each polygon (N_k, 2) of ``polys``, the same answers, computed
-    for all at once (module docstring)."""
+    for all at once (module docstring). Coordinates near the float limits overflow in the
+    area and orientation terms; the answers allow for it, so numpy's warnings are off."""
     out: list[PolygonFacts | None] = [None] * len(polys)
     usual = [k for k, p in enumerate(polys)
              if len(p) >= 3 and p.dtype == np.float64 and p.shape[1:] == (2,)]
-    for k in set(range(len(polys))) - set(usual):
-        out[k] = facts_of(polys[k])
-    if usual:
-        for k, f in zip(usual, _usual_facts([polys[k] for k in usual]), strict=True):
-            out[k] = f if f is not None else facts_of(polys[k])
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in set(range(len(polys))) - set(usual):
+            out[k] = facts_of(polys[k])
+        if usual:
+            for k, f in zip(usual, _usual_facts([polys[k] for k in usual]), strict=True):
+                out[k] = f if f is not None else facts_of(polys[k])
     assert all(f is not None for f in out)
     return out  # type: ignore[return-value]
 
