@@ -129,8 +129,7 @@ def boundary_counts(crops: Sequence[tuple[NDArray[np.bool_], NDArray[np.bool_]]]
     disk of a ground-truth one, ground-truth ones within that of a prediction one).
 
     All pairs are packed into one array, so the work is a fixed number of whole-array
-    operations however many objects a frame has; the disk work of a pair is confined to
-    its match window (:func:`_match_windows`).
+    operations however many objects a frame has.
     """
     if not crops:
         return []
@@ -138,61 +137,19 @@ def boundary_counts(crops: Sequence[tuple[NDArray[np.bool_], NDArray[np.bool_]]]
     b = boundary(packed, valid)
     for at, stop, h in zip(starts[:-1], starts[1:], heights, strict=True):
         b[at:stop, h:] = 0  # the extension row and the zero rows below a shorter crop
-    counts = _block_popcounts(b, starts[:-1])
-    matched = np.zeros_like(counts)
-    need = np.flatnonzero((counts[0::2] > 0) & (counts[1::2] > 0))  # pairs needing the disk
-    if need.size:
-        win, win_starts = _match_windows(b, starts, heights, need, radius)
-        d = dilate(win, radius)
+    ends = starts[:-1]
+    counts = _block_popcounts(b, ends)
+    if ((counts[0::2] > 0) & (counts[1::2] > 0)).any():  # some pair needs the disk
+        d = dilate(b, radius)
         # each block against the dilation of its partner: prediction <-> ground truth
-        partner = np.concatenate([*(np.arange(win_starts[i ^ 1], win_starts[(i ^ 1) + 1])
-                                    for i in range(len(win_starts) - 1)),
-                                  np.arange(win_starts[-1], win.shape[0])])
-        both = _block_popcounts(win & d[partner], win_starts[:-1])
-        matched[2 * need], matched[2 * need + 1] = both[0::2], both[1::2]
+        partner = np.concatenate([*(np.arange(starts[i ^ 1], starts[(i ^ 1) + 1])
+                                    for i in range(len(starts) - 1)),
+                                  np.arange(starts[-1], b.shape[0])])
+        matched = _block_popcounts(b & d[partner], ends)
+    else:
+        matched = np.zeros_like(counts)
     return [(int(counts[2 * i]), int(counts[2 * i + 1]), int(matched[2 * i]),
              int(matched[2 * i + 1])) for i in range(len(crops))]
-
-
-def _match_windows(b: NDArray[np.uint64], starts: NDArray[np.intp], heights: list[int],
-                   pairs: NDArray[np.intp], radius: int
-                   ) -> tuple[NDArray[np.uint64], NDArray[np.intp]]:
-    """The packed boundary maps of ``pairs`` (both blocks of each) cut to each pair's match
-    window, laid side by side as :func:`_pack` lays crops (zero pads between blocks, rows
-    padded to the tallest window); returns (array, first word of each block).
-
-    A pair's window is the box of the boundary pixels of one of its two maps (the one
-    giving the smaller window), grown by ``radius`` (whole words sideways), clipped to the
-    crop. It is exact: a prediction pixel within ``radius`` of a ground-truth one lies in
-    the ground truth's grown box, and every source within ``radius`` of a pixel of the box
-    lies in the grown box too; so both matched counts, taken in the window of either map,
-    are those of the whole crop. A large prediction (everything foreground, say) against a
-    small object is then dilated over the object's neighbourhood, not the frame.
-    """
-    pad = radius // _WORD + 1
-    reach = -(-radius // _WORD)  # whole words holding ``radius`` columns
-    nonzero = b != 0
-    rows_any = np.logical_or.reduceat(nonzero, starts[:-1], axis=0)  # (blocks, rows)
-    words_any = nonzero.any(axis=1)
-    cuts = []
-    for i in pairs.tolist():
-        boxes = []
-        for k in (2 * i, 2 * i + 1):
-            first, stop = int(starts[k]) + pad, int(starts[k + 1])
-            ys = np.flatnonzero(rows_any[k, :heights[k]])
-            ws = np.flatnonzero(words_any[first:stop])
-            boxes.append((max(0, int(ys[0]) - radius), min(heights[k], int(ys[-1]) + radius + 1),
-                          max(0, int(ws[0]) - reach), min(stop - first, int(ws[-1]) + reach + 1)))
-        y0, y1, w0, w1 = min(boxes, key=lambda c: (c[1] - c[0]) * (c[3] - c[2]))
-        for k in (2 * i, 2 * i + 1):
-            first = int(starts[k]) + pad
-            cuts.append(b[first + w0:first + w1, y0:y1])
-    sizes = [pad + c.shape[0] for c in cuts]
-    win_starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.intp)
-    out = np.zeros((int(win_starts[-1]) + pad, max(c.shape[1] for c in cuts)), _U64)
-    for c, at in zip(cuts, win_starts[:-1].tolist(), strict=True):
-        out[at + pad:at + pad + c.shape[0], :c.shape[1]] = c
-    return out, win_starts
 
 
 def _block_popcounts(a: NDArray[np.uint64], starts: NDArray[np.intp]) -> NDArray[np.int64]:
