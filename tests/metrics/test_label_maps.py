@@ -146,3 +146,62 @@ def test_one_pass_boxes_are_each_ids_box(labels: np.ndarray, ids: list[int]) -> 
     assert set(boxes) == set(ids)
     for k in ids:
         assert boxes[k] == mask_box(labels == k), k
+
+
+@st.composite
+def lopsided_frames(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, float]:
+    """A frame wider than a machine word where one map of a pair is large (the whole
+    frame, a band, a frame-sized blob with holes) and the other small, near an edge or
+    not (an all-foreground prediction against an object, or the reverse)."""
+    h, w = draw(st.integers(8, 70)), draw(st.integers(60, 200))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    gt, pred = np.zeros((h, w), np.uint8), np.zeros((h, w), np.uint8)
+    for k in range(1, draw(st.integers(1, 3)) + 1):
+        small = np.zeros((h, w), bool)
+        y, x = int(rng.integers(0, h)), int(rng.integers(0, w))
+        small[y:y + int(rng.integers(1, 9)), x:x + int(rng.integers(1, 9))] = True
+        large = draw(st.sampled_from(["all", "band", "holes"]))
+        big = np.ones((h, w), bool)
+        if large == "band":
+            big[:, :int(rng.integers(0, w))] = False
+        elif large == "holes":
+            big &= rng.random((h, w)) > 0.02
+        small_is_gt = draw(st.booleans())
+        gt[(small if small_is_gt else big) & (gt == 0)] = k
+        pred[(big if small_is_gt else small) & (pred == 0)] = k
+    if draw(st.booleans()):
+        gt[rng.random((h, w)) < 0.01] = 255
+    return gt, pred, draw(st.sampled_from([0.008, 0.05, 1.0, 3.0, 9.0]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(lopsided_frames())
+def test_a_large_map_against_a_small_one_scores_as_the_reference(
+        frame: tuple[np.ndarray, np.ndarray, float]) -> None:
+    gt, pred, bound_th = frame
+    ids = sorted({int(v) for v in np.unique(gt)} - {0, 255} | {int(v) for v in np.unique(pred)}
+                 - {0})
+    void = gt == 255
+    for k, s in zip(ids, score_label_maps(gt, pred, ids, bound_th), strict=True):
+        assert (s.F_precision, s.F_recall, s.F) == pytest.approx(
+            ref_prf(gt == k, pred == k, void, bound_th), abs=1e-12)
+        j = s.J
+        assert j == pytest.approx(ref_jaccard(gt == k, pred == k, void), abs=1e-12)
+
+
+@pytest.mark.parametrize(("small_cols", "edge"), [((65, 70), 62), ((129, 134), 126)])
+@pytest.mark.parametrize("small_is_gt", [True, False])
+def test_a_match_across_a_machine_word_boundary_is_found(small_cols: tuple[int, int], edge: int,
+                                                         small_is_gt: bool) -> None:
+    # the small object's boundary in one 64-column word of the crop (the band starts at
+    # column 0, so crop and frame columns agree), the band's edge within the radius in
+    # the word before: the packed dilation must carry across the word
+    small = np.zeros((20, 200), bool)
+    small[8:12, small_cols[0]:small_cols[1] + 1] = True
+    band = np.zeros((20, 200), bool)
+    band[:, :edge] = True
+    gt, pred = (small, band) if small_is_gt else (band, small)
+    s = score_masks(gt, pred, bound_th=5)
+    assert (s.F_precision, s.F_recall, s.F) == pytest.approx(ref_prf(gt, pred, None, 5),
+                                                            abs=1e-12)
+    assert (s.F_recall if small_is_gt else s.F_precision) > 0
