@@ -59,10 +59,10 @@ def world_index(world: str, cache: Path) -> Path:
 
 def run_key(params: list[str]) -> str:
     """What a cached run depends on besides world, segmenter and seed: the ``--param``
-    values and the bytes of the bundled weights (a run made with other weights or
-    parameters is never reused)."""
+    values, the bytes of the bundled weights and of MotAdapt's own source files (a run made
+    with other weights, parameters or defaults is never reused)."""
     h = hashlib.sha256("\n".join(params).encode())
-    for path in sorted(WEIGHTS.glob("*.pt")):
+    for path in [*sorted(WEIGHTS.glob("*.pt")), *sorted(WEIGHTS.parent.glob("*.py"))]:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:10]

@@ -37,6 +37,14 @@ def resize_frame(img: np.ndarray, max_side: int, min_side: int = 0) -> np.ndarra
     return cv2.resize(img, size, interpolation=interp)
 
 
+def _scaled(img: np.ndarray, scale: float) -> np.ndarray:
+    if scale == 1:
+        return img
+    h, w = img.shape[:2]
+    size = (max(1, round(w * scale)), max(1, round(h * scale)))
+    return cv2.resize(img, size, interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+
+
 def to_tensor(images: Sequence[np.ndarray], device: torch.device) -> torch.Tensor:
     """uint8 (H, W, 3) images -> float (N, 3, H, W) tensor of 0..255 values."""
     arr = np.stack([np.asarray(i, dtype=np.uint8) for i in images])
@@ -121,17 +129,27 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
                   valids: Sequence[np.ndarray], *, steps: int, lr: float, seed: int,
                   device: torch.device, max_side: int = 0, min_side: int = 0,
                   augment: Augment | None = None, balanced: bool = False,
-                  head_lr_mult: float = 1.0) -> tuple[Student, list[float]]:
+                  head_lr_mult: float = 1.0, freeze: int = 0,
+                  scale: float = 1.0) -> tuple[Student, list[float]]:
     """A copy of ``base`` fine-tuned on ``frames`` against soft ``targets`` (float (H, W) in
     [0, 1]) where ``valids`` (bool (H, W)) holds: ``steps`` Adam steps of learning rate
     ``lr`` on all frames at once, batch-norm statistics frozen; with ``augment``, each
-    step sees every frame under a fresh random transform (seeded by ``seed``). Returns
-    the adapted network (eval mode) and the loss before each step."""
+    step sees every frame under a fresh random transform (seeded by ``seed``); the stem
+    and the first ``freeze`` - 1 residual blocks keep their weights when ``freeze`` > 0
+    (see :func:`frozen_prefix`). Frames are taken to their processing size
+    (:func:`resize_frame`), then times ``scale`` (area interpolation below 1; a step
+    costs about ``scale`` squared). Returns the adapted network (eval mode) and the loss
+    before each step."""
+    if not 0 < scale <= 4:
+        raise ValueError(f"scale must be in (0, 4], got {scale}")
     torch.manual_seed(seed)
     student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
         return student, []
-    imgs = [resize_frame(f, max_side, min_side) for f in frames]
+    fixed = frozen_prefix(student, freeze)
+    for p in fixed:
+        p.requires_grad_(False)
+    imgs = [_scaled(resize_frame(f, max_side, min_side), scale) for f in frames]
     hw = imgs[0].shape[:2]
     if any(i.shape[:2] != hw for i in imgs):
         raise ValueError("teaching frames differ in size")
@@ -143,10 +161,13 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     t = torch.from_numpy(tgt).to(device)
     v = torch.from_numpy(val).to(device)
     rng = np.random.default_rng(seed)
-    head = [p for n, p in student.named_parameters() if n.startswith("head")]
-    rest = [p for n, p in student.named_parameters() if not n.startswith("head")]
+    trained = [(n, p) for n, p in student.named_parameters() if p.requires_grad]
+    head = [p for n, p in trained if n.startswith("head")]
+    rest = [p for n, p in trained if not n.startswith("head")]
+    # foreach: one multi-tensor update per step instead of ~10 ops per parameter (the same
+    # numbers; torch picks it by itself only on CUDA)
     opt = torch.optim.Adam([{"params": rest, "lr": lr}, {"params": head, "lr": lr * head_lr_mult}],
-                           lr=lr)
+                           lr=lr, foreach=True)
     loss_fn = balanced_bootstrapped_bce if balanced else bootstrapped_bce
     losses: list[float] = []
     for _ in range(steps):
@@ -161,4 +182,18 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
         losses.append(float(loss.detach()))
         loss.backward()
         opt.step()
+    for p in fixed:
+        p.requires_grad_(True)
     return student.eval(), losses
+
+
+def frozen_prefix(student: Student, freeze: int) -> list[torch.nn.Parameter]:
+    """The parameters of the first ``freeze`` stages of ``student``, the stem being the
+    first stage and each residual block one more (``freeze`` 0: none). Nothing before
+    the first trained stage needs a gradient, so its backward pass is never run: each
+    frozen stage saves about two thirds of its share of an adaptation step."""
+    stages = [student.stem, *student.body]
+    if not 0 <= freeze <= len(stages):
+        raise ValueError(f"freeze must be 0..{len(stages)} (the stem and "
+                         f"{len(stages) - 1} blocks), got {freeze}")
+    return [p for stage in stages[:freeze] for p in stage.parameters()]

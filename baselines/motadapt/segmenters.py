@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -53,7 +53,8 @@ class TeacherConfig(BaselineConfig):
 @dataclass
 class MotAdaptConfig(BaselineConfig):
     """As :class:`BaselineConfig` (``weights`` = student weights), plus the teacher's
-    weights, the adaptation (``steps``; ``lr``, 0 = the preset's), the discrete
+    weights, the adaptation (``steps``, ``lr``: 0 = the preset's; ``adapt_scale``: the
+    teaching frames' relative size; ``freeze``: leading stages kept fixed), the discrete
     pseudo-label settings (0 = the dataset's: IVOS 3 / 20 px, DAVIS 15 / 220 px) and the
     human segmenter (``module:callable`` or ``none``)."""
 
@@ -64,6 +65,11 @@ class MotAdaptConfig(BaselineConfig):
                                                      "paper 1e-5)"})
     head_lr_mult: float = field(default=0.0, metadata={"help": "head lr / lr (0 = preset's: "
                                                                "lite 20, paper 1)"})
+    adapt_scale: float = field(default=1.0, metadata={"help": "teaching frames' size while "
+                                                              "adapting, relative to "
+                                                              "segmenting (live: 0.75)"})
+    freeze: int = field(default=0, metadata={"help": "leading stages (the stem, then blocks) "
+                                                     "kept fixed while adapting"})
     loss: Literal["auto", "bootstrapped", "balanced"] = field(
         default="auto", metadata={"help": "adaptation loss (auto = preset's: lite balanced, "
                                           "paper bootstrapped)"})
@@ -188,9 +194,21 @@ class TeacherSegmenter(_TorchSegmenter):
             yield teacher_prob(self._teacher, cur, flow, self._device, ms, mn)
 
 
+def _warm_optimiser() -> None:
+    """Import now what torch's first optimiser imports (torch._dynamo: about 1 s on
+    a 2-core CPU), so that it is paid when the segmenter loads, not inside the first
+    ``teach``, where a live session would wait for it."""
+    import torch
+
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+
+
 class _MotAdapt(_TorchSegmenter):
     Config = MotAdaptConfig
     discrete: ClassVar[bool] = True
+    #: live: adapt on the teaching frames at 0.75 of their size, about half the time
+    #: (docs/motadapt.md, "Adaptation speed": what it costs in accuracy)
+    live_params: ClassVar[Mapping[str, str]] = {"adapt_scale": "0.75"}
 
     def __init__(self, config: MotAdaptConfig | None = None) -> None:
         super().__init__(config)
@@ -202,6 +220,16 @@ class _MotAdapt(_TorchSegmenter):
         self._student = self._base
         self._labels: list[np.ndarray] = []
         self.losses: list[float] = []
+        from baselines.motadapt.adapt import frozen_prefix
+
+        try:
+            frozen_prefix(self._base, self.config.freeze)
+        except ValueError as exc:
+            raise IvosError(f"--param freeze: {exc}") from exc
+        if not 0 < self.config.adapt_scale <= 4:
+            raise IvosError(f"--param adapt_scale must be in (0, 4], got "
+                            f"{self.config.adapt_scale}")
+        _warm_optimiser()
 
     def _lr(self) -> float:
         if self.config.lr > 0:
@@ -265,9 +293,10 @@ class _MotAdapt(_TorchSegmenter):
         self._student, self.losses = adapt_student(
             self._base, frames, targets, valids, steps=self._steps(), lr=self._lr(),
             seed=info.seed, device=self._device, max_side=self.config.max_side,
-            min_side=self._min_side,
+            min_side=self._min_side, scale=float(self.config.adapt_scale),
             augment=Augment(copies=self.config.aug_copies) if self.config.augment else None,
-            balanced=self._balanced(), head_lr_mult=self._head_lr_mult())
+            balanced=self._balanced(), head_lr_mult=self._head_lr_mult(),
+            freeze=self.config.freeze)
 
     def pseudo_labels(self) -> list[np.ndarray]:
         """The last teach's pseudo-labels, one uint8 (H, W) per teaching frame: 0 negative,

@@ -203,18 +203,22 @@ def test_bundled_lite_weights_load_and_segment() -> None:
 
 
 def test_preset_adaptation_defaults(tmp_path: Path) -> None:
-    """lite: 50 steps, lr 1e-3, head x20, balanced loss; paper: the paper's 15 / 1e-5 plain."""
+    """lite: 50 steps, lr 1e-3, head x20, balanced loss; paper: the paper's 15 / 1e-5 plain;
+    both adapt at full size (live: 0.75, tests/live)."""
     w = tiny_weights(tmp_path)
-    lite = MotAdaptDiscrete(_cfg(MotAdaptConfig, w))
-    assert (lite._steps(), lite._lr(), lite._head_lr_mult(), lite._balanced()) == (
-        50, 1e-3, 20.0, True)
+
+    def settings(seg: MotAdaptDiscrete) -> tuple[Any, ...]:
+        return (seg._steps(), seg._lr(), seg._head_lr_mult(), seg._balanced(),
+                seg.config.adapt_scale)
+
+    assert settings(MotAdaptDiscrete(_cfg(MotAdaptConfig, w))) == (50, 1e-3, 20.0, True, 1.0)
     paper = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, config="paper"))
-    assert (paper._steps(), paper._lr(), paper._head_lr_mult(), paper._balanced()) == (
-        15, 1e-5, 1.0, False)
+    assert settings(paper) == (15, 1e-5, 1.0, False, 1.0)
     mine = MotAdaptDiscrete(_cfg(MotAdaptConfig, w, steps=7, lr=0.1, head_lr_mult=2,
-                                 loss="bootstrapped"))
-    assert (mine._steps(), mine._lr(), mine._head_lr_mult(), mine._balanced()) == (
-        7, 0.1, 2.0, False)
+                                 loss="bootstrapped", adapt_scale=0.5))
+    assert settings(mine) == (7, 0.1, 2.0, False, 0.5)
+    with pytest.raises(IvosError, match="adapt_scale"):
+        MotAdaptDiscrete(_cfg(MotAdaptConfig, w, adapt_scale=-1))
 
 
 def test_min_side_enlarges_small_frames_to_the_training_side(tmp_path: Path) -> None:
@@ -234,3 +238,70 @@ def test_min_side_enlarges_small_frames_to_the_training_side(tmp_path: Path) -> 
     # -1: the long side the weights were trained at (the bundled lite ones: 320)
     assert Baseline(BaselineConfig(device="cpu"))._min_side == 320
     assert Baseline(_cfg(BaselineConfig, w))._min_side == 0  # no max_side in their meta
+
+
+def test_freeze_keeps_the_leading_stages_and_trains_the_rest() -> None:
+    torch.manual_seed(0)
+    base = Student(TINY).eval()
+    frames, masks = clip(2)
+    t = [m.astype(np.float32) for m in masks]
+    v = [np.ones(m.shape, bool) for m in masks]
+    before = {n: p.detach().clone() for n, p in base.named_parameters()}
+    adapted, _ = adapt_student(base, frames, t, v, steps=5, lr=1e-2, seed=0, device=CPU,
+                               freeze=2)  # the stem and the first block
+    kept = {n for n, p in adapted.named_parameters() if torch.equal(p, before[n])}
+    frozen = {n for n, _ in base.named_parameters() if n.startswith(("stem.", "body.0."))}
+    assert kept == frozen
+    assert all(p.requires_grad for p in adapted.parameters())  # restored for later training
+    full, _ = adapt_student(base, frames, t, v, steps=5, lr=1e-2, seed=0, device=CPU)
+    assert not any(torch.equal(p, before[n]) for n, p in full.named_parameters())
+    with pytest.raises(ValueError, match="freeze must be 0"):
+        adapt_student(base, frames, t, v, steps=1, lr=1e-2, seed=0, device=CPU,
+                      freeze=len(base.body) + 2)
+
+
+def test_bad_freeze_is_a_clean_error(tmp_path: Path) -> None:
+    w = tiny_weights(tmp_path)
+    with pytest.raises(IvosError, match="--param freeze"):
+        MotAdaptDiscrete(MotAdaptConfig(weights=w["student"], teacher_weights=w["teacher"],
+                                        freeze=99))
+
+
+def test_loading_motadapt_pays_the_optimiser_import_not_the_first_teach() -> None:
+    # torch imports torch._dynamo when the first optimiser is made (about 1 s); a live
+    # session would wait for it inside teach(), so loading the segmenter does it
+    import subprocess
+    import sys
+
+    code = ("import sys; from baselines.motadapt.segmenters import MotAdaptDiscrete; "
+            "assert 'torch._dynamo' not in sys.modules; MotAdaptDiscrete(); "
+            "assert 'torch._dynamo' in sys.modules")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parents[2], check=False)
+    assert done.returncode == 0, done.stderr
+
+
+def test_adapt_scale_adapts_on_the_frames_shrunk_by_area() -> None:
+    import cv2
+
+    torch.manual_seed(0)
+    base = Student(TINY).eval()
+    frames, masks = clip(2)
+    t = [m.astype(np.float32) for m in masks]
+    v = [np.ones(m.shape, bool) for m in masks]
+    h, w = frames[0].shape[:2]
+    size = (w // 2, h // 2)
+    small = [cv2.resize(f, size, interpolation=cv2.INTER_AREA) for f in frames]
+    small_t = [cv2.resize(x, size, interpolation=cv2.INTER_NEAREST) for x in t]
+    small_v = [cv2.resize(x.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+               for x in v]
+    kw: dict[str, Any] = {"steps": 3, "lr": 1e-2, "seed": 0, "device": CPU}
+    halved, _ = adapt_student(base, frames, t, v, scale=0.5, **kw)
+    shrunk, _ = adapt_student(base, small, small_t, small_v, **kw)
+    full, _ = adapt_student(base, frames, t, v, **kw)
+    same = [torch.equal(a, b) for a, b in zip(halved.state_dict().values(),
+                                               shrunk.state_dict().values(), strict=True)]
+    assert all(same)
+    assert not all(torch.equal(a, b) for a, b in zip(halved.state_dict().values(),
+                                                      full.state_dict().values(), strict=True))
+    assert student_prob(halved, frames[0], CPU).shape == (h, w)  # segments at full size
