@@ -25,14 +25,15 @@ from ivos_bench.live.loop import LiveStats  # noqa: E402
 
 
 def _session(clip_path: Path, threads: int, teach_frames: int, pace: bool,
-             max_frames: int, steps: int) -> LiveStats:
+             max_frames: int, params: dict[str, str]) -> LiveStats:
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config
-    from ivos_bench.live.loop import LiveSession, TeachPlan
+    from ivos_bench.live.loop import LiveSession, TeachPlan, live_params
     from ivos_bench.live.source import Capture, open_source
 
     cls = resolve("motadapt-discrete").cls
-    seg = cls(build_config(cls.Config, {"threads": threads, "steps": steps}, cls.name))
+    given = {**params, "threads": str(threads)}
+    seg = cls(build_config(cls.Config, live_params(cls, given), cls.name))  # as `live` does
     source = open_source(str(clip_path))
     capture = Capture(source, 2, pace=pace, max_frames=max_frames)
     return LiveSession(seg, capture, TeachPlan(frames=teach_frames),
@@ -50,6 +51,8 @@ def main() -> None:
     ap.add_argument("--teach-frames", type=int, default=3)
     ap.add_argument("--steps", type=int, default=0,
                     help="MotAdapt adaptation steps (0 = the preset's: lite 50)")
+    ap.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                    help="a motadapt-discrete parameter, as `live --param` (repeatable)")
     ap.add_argument("--write", default="")
     ap.add_argument("--append", action="store_true", help="append to --write's file")
     args = ap.parse_args()
@@ -58,7 +61,12 @@ def main() -> None:
     from clip import make_clip
     from machine import cpu_model
 
+    from ivos_bench.harness.params import parse_param_args
+
     threads = [int(t) for t in args.threads.split(",")]
+    params = parse_param_args(args.param)
+    if args.steps:
+        params["steps"] = str(args.steps)
     before = " ".join(f"{v:.2f}" for v in os.getloadavg())
     with tempfile.TemporaryDirectory() as tmp:
         paced_frames = int(args.paced_seconds * 15)
@@ -68,17 +76,20 @@ def main() -> None:
             torch.set_num_threads(n)
             for pace in (False, True):
                 s = _session(clip.path, n, args.teach_frames, pace,
-                             paced_frames if pace else args.frames, args.steps)
+                             paced_frames if pace else args.frames, params)
                 rows.append((n, pace, s))
     load = " ".join(f"{v:.2f}" for v in os.getloadavg())
     cmd = (f"ivos-bench live --segmenter motadapt-discrete --source clip.avi (320x240, "
            f"15 fps) --teach-frames {args.teach_frames} --param threads=T "
-           + (f"--param steps={args.steps} " if args.steps else "") +
+           + "".join(f"--param {k}={v} " for k, v in params.items()) +
            f"(--no-pace --max-frames {args.frames} | --max-frames {paced_frames})")
     lines = [
         f"Command: `{cmd}` (in process, no viewer, no recording)  ",
         f"CPU: {cpu_model()}, {os.cpu_count()} cores; MotAdapt adaptation: "
-        + (f"{args.steps} steps" if args.steps else "the preset's (lite: 50 steps)") + "  ",
+        + (", ".join(f"{k}={v}" for k, v in params.items()) or "as `live` runs it (the lite "
+                                                                 "preset's 50 steps; live "
+                                                                 "default adapt_scale=0.75)")
+        + "  ",
         f"Load average (1/5/15 min): before {before}, after {load}",
         "",
         "| threads | session | adaptation [s] | segmented | dropped | frames/s "

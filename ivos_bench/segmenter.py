@@ -14,7 +14,7 @@ The harness quantises it to ``round(255 * p)`` and counts ``p >= 0.5`` as foregr
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -72,7 +72,10 @@ class Segmenter:
       ``int float bool str``, ``Literal[...]``, an ``Enum``, ``tuple[...]`` or ``X | None``;
       ``field(metadata={"help": "..."})`` documents a field;
     - ``is_oracle``: True for methods that read the ground truth (through
-      ``info.extras[ORACLE_KEY]``); the leaderboard refuses them.
+      ``info.extras[ORACLE_KEY]``); the leaderboard refuses them;
+    - ``live_params``: ``Config`` values (``key: "value"``, as ``--param`` takes them) that
+      ``ivos-bench live`` uses unless the user gives the key: settings that trade a
+      little accuracy for a live session's seconds (docs/live.md).
     """
 
     name: ClassVar[str] = ""
@@ -80,6 +83,7 @@ class Segmenter:
     protocols: ClassVar[tuple[str, ...]] = PROTOCOLS
     Config: ClassVar[type] = NoConfig
     is_oracle: ClassVar[bool] = False
+    live_params: ClassVar[Mapping[str, str]] = {}
 
     def __init__(self, config: Any = None) -> None:
         self.config = self.Config() if config is None else config

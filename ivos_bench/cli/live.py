@@ -94,7 +94,7 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
     from ivos_bench.errors import IvosError
     from ivos_bench.harness.discovery import resolve
     from ivos_bench.harness.params import build_config, parse_param_args
-    from ivos_bench.live.loop import LiveSession, TeachPlan
+    from ivos_bench.live.loop import LiveSession, TeachPlan, live_params
     from ivos_bench.live.source import Capture, open_source
 
     modes = [m for m, on in (("spawn", viewer), ("connect", connect), ("save", save)) if on]
@@ -117,7 +117,9 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
     if "hri" not in cls.protocols:
         raise IvosError(f"segmenter {name} does not support the hri protocol (it supports "
                         f"{', '.join(cls.protocols)})")
-    config = build_config(cls.Config, parse_param_args(params), name)
+    given = parse_param_args(params)
+    config = build_config(cls.Config, live_params(cls, given), name)
+    defaults = {k: v for k, v in cls.live_params.items() if k not in given}
     source = open_source(src, fps)
     stack = contextlib.ExitStack()
     with stack:
@@ -152,6 +154,9 @@ def live(spec: str, src: str, teach_seconds: float | None, teach_frames: int | N
                               viewer=stream.log if stream else None, recorder=recorder)
         click.echo(f"live: {name} on {source.name} ({source.size[0]}x{source.size[1]}, "
                    f"{source.fps:g} frames/s); Ctrl-C stops", err=True)
+        if defaults:
+            click.echo("live defaults of " + name + ": " + ", ".join(
+                f"{k}={v}" for k, v in defaults.items()) + " (--param overrides)", err=True)
         try:
             with _sigint_sets(session.stop):
                 stats = session.run()

@@ -14,7 +14,7 @@ import tempfile
 import threading
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -303,6 +303,12 @@ class LiveSession:
         except Exception as exc:
             raise IvosError(f"segmenter {self.name}: segment failed: {type(exc).__name__}: "
                             f"{exc}") from exc
+
+
+def live_params(cls: type[Segmenter], given: Mapping[str, str]) -> dict[str, str]:
+    """The ``--param`` values a live session builds ``cls`` with: its ``live_params``,
+    overridden by the user's ``given`` ones (``key: "value"``)."""
+    return {**cls.live_params, **given}
 
 
 def _chain(first: Frame, rest: Iterator[Frame]) -> Iterator[Frame]:

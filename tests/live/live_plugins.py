@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -67,3 +68,10 @@ class TeachFails(Bright):
     def teach(self, frames: Sequence[np.ndarray], masks: Sequence[np.ndarray] | None = None,
               info: TeachInfo | None = None) -> None:
         raise RuntimeError("no object seen")
+
+
+class LiveTuned(Bright):
+    """As Bright, with a live default: teach takes 0.5 s in a live session unless the user
+    sets ``teach_delay`` (``run`` keeps the Config's 0)."""
+
+    live_params: ClassVar[Mapping[str, str]] = {"teach_delay": "0.5"}

@@ -256,3 +256,35 @@ def test_viewer_options_are_checked(clip: Clip, capsys: pytest.CaptureFixture[st
                              str(clip.path), "--teach-frames", "2", "--teach-seconds", "1"],
                             capsys)
     assert code == 1 and "not both" in err, err
+
+
+def test_a_segmenters_live_params_apply_unless_the_user_sets_them(
+        clip: Clip, capsys: pytest.CaptureFixture[str]) -> None:
+    import re
+
+    def adaptation(err: str) -> float:
+        m = re.search(r"adaptation: ([\d.]+) s", err)
+        assert m, err
+        return float(m.group(1))
+
+    args = ["live", "--segmenter", f"{PLUGINS}:LiveTuned", "--source", str(clip.path),
+            "--no-pace", "--max-frames", "8"]
+    code, _, err = run_main(args, capsys)
+    assert code == 0, err
+    assert "live defaults of bright: teach_delay=0.5 (--param overrides)" in err
+    assert adaptation(err) >= 0.5
+    code, _, err = run_main([*args, "--param", "teach_delay=0"], capsys)
+    assert code == 0, err
+    assert "live defaults" not in err and adaptation(err) < 0.4
+
+
+def test_motadapt_adapts_live_on_smaller_frames_and_offline_at_full_size() -> None:
+    from baselines.motadapt.segmenters import MotAdaptContinuous, MotAdaptDiscrete
+    from ivos_bench.harness.params import build_config
+    from ivos_bench.live.loop import live_params
+
+    for cls in (MotAdaptDiscrete, MotAdaptContinuous):
+        assert build_config(cls.Config, live_params(cls, {}), cls.name).adapt_scale == 0.75
+        assert build_config(cls.Config, live_params(cls, {"adapt_scale": "1"}),
+                            cls.name).adapt_scale == 1.0
+        assert cls.Config().adapt_scale == 1.0  # run, evaluate, the demo: full size
