@@ -125,6 +125,8 @@ def test_named_shapes() -> None:
                                                  vertex_on_edge, spike, wrap, stair,
                                                  ladder, huge, two_huge, tall)]
     got = polygon_facts(shapes)
-    assert got == [facts_of(s) for s in shapes]
+    with np.errstate(over="ignore", invalid="ignore"):  # the reference, on the huge spans
+        want = [facts_of(s) for s in shapes]
+    assert got == want
     assert got[1].meet == ("cross", 0, 2)
     assert [f.meet is not None for f in got[:6]] == [True] * 6
