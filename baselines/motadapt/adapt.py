@@ -130,18 +130,17 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
                   device: torch.device, max_side: int = 0, min_side: int = 0,
                   augment: Augment | None = None, balanced: bool = False,
                   head_lr_mult: float = 1.0, freeze: int = 0,
-                  scale: float = 1.0) -> tuple[Student, list[float]]:
+                  adapt_scale: float = 1.0) -> tuple[Student, list[float]]:
     """A copy of ``base`` fine-tuned on ``frames`` against soft ``targets`` (float (H, W) in
     [0, 1]) where ``valids`` (bool (H, W)) holds: ``steps`` Adam steps of learning rate
     ``lr`` on all frames at once, batch-norm statistics frozen; with ``augment``, each
     step sees every frame under a fresh random transform (seeded by ``seed``); the stem
     and the first ``freeze`` - 1 residual blocks keep their weights when ``freeze`` > 0
     (see :func:`frozen_prefix`). Frames are taken to their processing size
-    (:func:`resize_frame`), then times ``scale`` (area interpolation below 1; a step
-    costs about ``scale`` squared). Returns the adapted network (eval mode) and the loss
-    before each step."""
-    if not 0 < scale <= 4:
-        raise ValueError(f"scale must be in (0, 4], got {scale}")
+    (:func:`resize_frame`), then times ``adapt_scale`` (area interpolation below 1; a step
+    costs about its square). Returns the adapted network (eval mode) and the loss before
+    each step. ValueError as :func:`check_adaptation`."""
+    check_adaptation(base, freeze, adapt_scale)
     torch.manual_seed(seed)
     student = copy.deepcopy(base).to(device).eval()
     if steps <= 0 or not frames:
@@ -149,7 +148,7 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     fixed = frozen_prefix(student, freeze)
     for p in fixed:
         p.requires_grad_(False)
-    imgs = [_scaled(resize_frame(f, max_side, min_side), scale) for f in frames]
+    imgs = [_scaled(resize_frame(f, max_side, min_side), adapt_scale) for f in frames]
     hw = imgs[0].shape[:2]
     if any(i.shape[:2] != hw for i in imgs):
         raise ValueError("teaching frames differ in size")
@@ -185,6 +184,14 @@ def adapt_student(base: Student, frames: Sequence[np.ndarray], targets: Sequence
     for p in fixed:
         p.requires_grad_(True)
     return student.eval(), losses
+
+
+def check_adaptation(student: Student, freeze: int, adapt_scale: float) -> None:
+    """ValueError, naming the parameter, when ``freeze`` is not a count of ``student``'s
+    stages (:func:`frozen_prefix`) or ``adapt_scale`` is not in (0, 4]."""
+    if not 0 < adapt_scale <= 4:
+        raise ValueError(f"adapt_scale must be in (0, 4], got {adapt_scale}")
+    frozen_prefix(student, freeze)
 
 
 def frozen_prefix(student: Student, freeze: int) -> list[torch.nn.Parameter]:

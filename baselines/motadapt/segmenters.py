@@ -220,15 +220,12 @@ class _MotAdapt(_TorchSegmenter):
         self._student = self._base
         self._labels: list[np.ndarray] = []
         self.losses: list[float] = []
-        from baselines.motadapt.adapt import frozen_prefix
+        from baselines.motadapt.adapt import check_adaptation
 
         try:
-            frozen_prefix(self._base, self.config.freeze)
+            check_adaptation(self._base, self.config.freeze, self.config.adapt_scale)
         except ValueError as exc:
-            raise IvosError(f"--param freeze: {exc}") from exc
-        if not 0 < self.config.adapt_scale <= 4:
-            raise IvosError(f"--param adapt_scale must be in (0, 4], got "
-                            f"{self.config.adapt_scale}")
+            raise IvosError(f"--param {exc}") from exc
         _warm_optimiser()
 
     def _lr(self) -> float:
@@ -293,7 +290,7 @@ class _MotAdapt(_TorchSegmenter):
         self._student, self.losses = adapt_student(
             self._base, frames, targets, valids, steps=self._steps(), lr=self._lr(),
             seed=info.seed, device=self._device, max_side=self.config.max_side,
-            min_side=self._min_side, scale=float(self.config.adapt_scale),
+            min_side=self._min_side, adapt_scale=float(self.config.adapt_scale),
             augment=Augment(copies=self.config.aug_copies) if self.config.augment else None,
             balanced=self._balanced(), head_lr_mult=self._head_lr_mult(),
             freeze=self.config.freeze)

@@ -296,7 +296,7 @@ def test_adapt_scale_adapts_on_the_frames_shrunk_by_area() -> None:
     small_v = [cv2.resize(x.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
                for x in v]
     kw: dict[str, Any] = {"steps": 3, "lr": 1e-2, "seed": 0, "device": CPU}
-    halved, _ = adapt_student(base, frames, t, v, scale=0.5, **kw)
+    halved, _ = adapt_student(base, frames, t, v, adapt_scale=0.5, **kw)
     shrunk, _ = adapt_student(base, small, small_t, small_v, **kw)
     full, _ = adapt_student(base, frames, t, v, **kw)
     same = [torch.equal(a, b) for a, b in zip(halved.state_dict().values(),
