@@ -12,6 +12,7 @@ build leaves the previous index as it was).
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import logging
 import mmap
@@ -40,6 +41,8 @@ from ivos_bench.index.schema import (
     SORT_KEYS,
     TABLES,
     IndexInfo,
+    provenance,
+    with_metadata,
     with_provenance,
 )
 from ivos_bench.index.splits import SplitSet, assign, default_split_sets, primary_split
@@ -61,6 +64,13 @@ from ivos_bench.storage import (
 from ivos_bench.version import __version__
 
 _log = logging.getLogger(__name__)
+
+#: The compression of every table's Parquet file.
+PARQUET_COMPRESSION = "zstd"
+#: Point values per coordinate column at which the regions parsed so far become a row group
+#: of ``regions.parquet``, encoded while the next files are parsed instead of all at the
+#: end (the files of the ``full`` synthetic world: 22 row groups). Fewer values: one.
+REGION_ROW_GROUP_VALUES = 1 << 20
 
 
 class Reporter:
@@ -133,17 +143,45 @@ class _FlatList:
         return pa.ListArray.from_arrays(pa.array(offsets), pa.array(values), type=type)
 
 
+class _RowGroupStream:
+    """A Parquet file written one row group at a time into memory, its provenance known
+    only at the end (the dataset fingerprint is complete once every file is read). The
+    footer then gets the provenance keys and pyarrow's ``ARROW:schema`` of the schema
+    with them, so that the file reads as one written whole by ``pq.write_table``."""
+
+    def __init__(self, schema: pa.Schema) -> None:
+        self.schema = schema
+        self.sink = pa.BufferOutputStream()
+        self.writer = pq.ParquetWriter(self.sink, schema, compression=PARQUET_COMPRESSION)
+
+    def write(self, table: pa.Table) -> None:
+        self.writer.write_table(table, row_group_size=max(1, table.num_rows))
+
+    def close(self, metadata: dict[str, str]) -> bytes:
+        import base64
+
+        described = with_metadata(self.schema.empty_table(), metadata).schema
+        arrow_schema = base64.b64encode(described.serialize().to_pybytes()).decode("ascii")
+        self.writer.add_key_value_metadata({**metadata, "ARROW:schema": arrow_schema})
+        self.writer.close()
+        return bytes(self.sink.getvalue().to_pybytes())
+
+
 class _Tables:
     """Column lists per table, appended row by row; or, for a table given whole blocks of
     rows (the regions of a sequence: :meth:`add_block`), Arrow chunks per column and
     :class:`_FlatList` for its float lists."""
 
-    def __init__(self) -> None:
+    def __init__(self, stream_values: dict[str, int] | None = None) -> None:
         self.cols: dict[str, dict[str, list[Any]]] = {
             name: {f.name: [] for f in schema} for name, schema in TABLES.items()}
         self.chunks: dict[str, dict[str, list[pa.Array]]] = {}
         self.flat: dict[str, dict[str, _FlatList]] = {}
         self.chunk_rows: dict[str, int] = {}
+        #: table -> list values per column at which its pending blocks become a row group
+        self.stream_values = dict(stream_values or {})
+        self.streams: dict[str, _RowGroupStream] = {}
+        self.rows_streamed: dict[str, int] = {}
 
     def add(self, table: str, **row: Any) -> None:
         cols = self.cols[table]
@@ -179,10 +217,33 @@ class _Tables:
             else:
                 chunks[f.name].append(pa.array(columns[f.name], type=f.type))
         self.chunk_rows[table] = self.chunk_rows.get(table, 0) + n
+        limit = self.stream_values.get(table)
+        if limit is not None and max(f.n_values for f in flat.values()) >= limit:
+            self._write_row_group(table)
+
+    def _write_row_group(self, table: str) -> None:
+        """Encode the pending blocks of ``table`` as one row group of its stream (in key
+        order: the caller streams a table only when its blocks come in key order)."""
+        rows = self.chunk_rows.get(table, 0)
+        stream = self.streams.get(table)
+        if stream is None:
+            stream = self.streams[table] = _RowGroupStream(TABLES[table])
+        stream.write(self.take_arrow(table))
+        self.rows_streamed[table] = self.rows_streamed.get(table, 0) + rows
+
+    def parquet_bytes(self, table: str, fingerprint: str) -> bytes:
+        """Table ``table`` with its provenance as the bytes of its Parquet file (its rows
+        are taken out of here): one row group, or, for a table that was streamed, the row
+        groups written so far and the rest as the last one."""
+        if table not in self.streams:
+            return _parquet_bytes(with_provenance(self.take_arrow(table), table, fingerprint))
+        if self.chunk_rows.get(table, 0):
+            self._write_row_group(table)
+        return self.streams.pop(table).close(provenance(table, fingerprint))
 
     def count(self, table: str) -> int:
-        if table in self.chunk_rows:
-            return self.chunk_rows[table]
+        if table in self.chunk_rows or table in self.rows_streamed:
+            return self.chunk_rows.get(table, 0) + self.rows_streamed.get(table, 0)
         return len(self.cols[table]["sequence_id" if table != "splits" else "split"])
 
     def take_arrow(self, table: str) -> pa.Table:
@@ -275,7 +336,11 @@ class _Builder:
         self.attribute_map = attribute_map
         self.root = data.root
         self.rep = reporter
-        self.t = _Tables()
+        # regions are streamed by row groups when their blocks (one per sequence) come in
+        # key order, i.e. the sequences in id order; else held and sorted at the end
+        ids = [s.sequence_id for s in data.sequences if s.annotation_path is not None]
+        in_order = all(a < b for a, b in itertools.pairwise(ids))
+        self.t = _Tables({"regions": REGION_ROW_GROUP_VALUES} if in_order else None)
         self.fp = Fingerprint(data.root, data.layout)
         for f in data.meta_files:
             self.fp.file("meta", f, data.file_bytes.get(str(f)))
@@ -568,8 +633,7 @@ def build_index(root: str | AnyPath, out: str | AnyPath, *, layout: str | None =
                      split_sets=[s.name for s in sets], created_by=f"ivos-bench {__version__}")
     with output_dir(out, force=force, commit=INFO_PATH) as tmp:
         for name in TABLES:
-            table = with_provenance(b.t.take_arrow(name), name, info.fingerprint)
-            write_bytes(tmp / f"{name}.parquet", _parquet_bytes(table))
+            write_bytes(tmp / f"{name}.parquet", b.t.parquet_bytes(name, info.fingerprint))
         write_text(tmp / INFO_PATH, info.to_json())
     return info
 
@@ -578,5 +642,5 @@ def _parquet_bytes(table: pa.Table) -> bytes:
     """A table as the bytes of one zstd-compressed Parquet file (written in one piece, on a
     disk or as one object in a store)."""
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression="zstd")
+    pq.write_table(table, sink, compression=PARQUET_COMPRESSION)
     return bytes(sink.getvalue().to_pybytes())
