@@ -140,6 +140,15 @@ def test_frame_size_mismatch_is_an_error(tmp_path: Path) -> None:
         build_index(root, tmp_path / "idx")
 
 
+def test_a_first_frame_that_is_no_image_is_named(tmp_path: Path) -> None:
+    root = make_raw(tmp_path / "ds")
+    first = root / "teaching/mug/mug1/translation/indoor/frames/000000.jpg"
+    first.write_bytes(b"\xff\xd8 not really a JPEG")
+    with pytest.raises(IvosError, match="cannot read the image header") as err:
+        build_index(root, tmp_path / "idx")
+    assert str(first) in str(err.value)
+
+
 def test_mask_size_mismatch_and_masks_without_frames(tmp_path: Path) -> None:
     root = make_release(tmp_path / "ds")
     m = root / "Scale/Masks/mug1/mug1_0002.png"
