@@ -23,6 +23,7 @@ SORT_KEYS = ["sequence_id", "object_id", "frame_index"]
 PAIR_COLUMNS = (*SCORE_COLUMNS, "predicted_id")
 PAIR_SORT_KEYS = ["sequence_id", "object_id", "predicted_id", "frame_index"]
 _FLOATS = ("J", "F", "F_precision", "F_recall", "region_precision", "region_recall")
+_STRINGS = ("sequence_id", "split", "name", "instance")
 
 
 def empty_scores() -> pd.DataFrame:
@@ -43,6 +44,26 @@ def _typed(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
            else {}),
     })
     return out.sort_values(keys, kind="stable").reset_index(drop=True)
+
+
+def typed_rows(rows: Mapping[str, list[Any]], keys: list[str]) -> pd.DataFrame:
+    """``_typed(pd.DataFrame(rows), keys)`` (``keys``: :data:`SORT_KEYS` or
+    :data:`PAIR_SORT_KEYS`) built column by column from the lists, without pandas' per-column
+    conversions (a few times faster for one sequence's rows: a table per sequence)."""
+    columns = PAIR_COLUMNS if "predicted_id" in keys else SCORE_COLUMNS
+    n = len(rows["frame_index"])
+    if not n or any(v is None for k in keys for v in rows[k]):
+        return _typed(pd.DataFrame({c: rows[c] for c in columns}), keys)
+    order: list[int] | None = None
+    key_rows = list(zip(*(rows[k] for k in keys), strict=True))
+    if any(key_rows[i] > key_rows[i + 1] for i in range(n - 1)):
+        order = sorted(range(n), key=key_rows.__getitem__)  # stable, as sort_values'
+    out: dict[str, Any] = {}
+    for c in columns:
+        values = rows[c] if order is None else [rows[c][i] for i in order]
+        out[c] = (pd.array(values, dtype="string") if c in _STRINGS else
+                  np.array(values, dtype=np.float64 if c in _FLOATS else np.int64))
+    return pd.DataFrame(out)
 
 
 def sort_scores(df: pd.DataFrame) -> pd.DataFrame:
@@ -135,8 +156,7 @@ class SequenceScorer:
     def take(self) -> pd.DataFrame:
         """The rows scored since the last call, as a sorted table (:data:`SCORE_COLUMNS`,
         or :data:`PAIR_COLUMNS` with ``proposals``)."""
-        rows = pd.DataFrame(self.take_rows())
-        return sort_pairs(rows) if self.proposals else sort_scores(rows)
+        return typed_rows(self.take_rows(), PAIR_SORT_KEYS if self.proposals else SORT_KEYS)
 
 
 def score_sequence(idx: Any, evaluation: Any,

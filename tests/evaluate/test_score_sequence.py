@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -81,3 +83,49 @@ def test_empty_frame_list_gives_typed_empty_table() -> None:
     df = score_sequence(idx, FakeEvaluation("bear", (), (1,), "val"), {})
     assert len(df) == 0 and list(df.columns) == list(SCORE_COLUMNS)
     assert isinstance(df, pd.DataFrame)
+
+
+def _rows(columns: tuple[str, ...], keys: list[tuple[Any, ...]]) -> dict[str, list[Any]]:
+    """Score rows with the given (sequence_id, object_id, frame_index[, predicted_id])."""
+    rows: dict[str, list[Any]] = {c: [] for c in columns}
+    for n, key in enumerate(keys):
+        seq, obj, fi, *pred = key
+        values = {"sequence_id": seq, "split": None if n % 3 == 0 else "val",
+                  "frame_index": fi, "name": f"{fi:05d}", "object_id": obj,
+                  "instance": None if obj == 1 else f"thing{obj}", "predicted_id": pred[:1],
+                  **{c: 0.25 + n / 7 for c in ("J", "F", "F_precision", "F_recall",
+                                               "region_precision", "region_recall")}}
+        for c in columns:
+            rows[c].append(values[c][0] if c == "predicted_id" else values[c])
+    return rows
+
+
+@pytest.mark.parametrize("keys", [
+    [("s", 1, 0), ("s", 1, 1), ("s", 1, 2)],                      # in order already
+    [("s", 1, 0), ("s", 2, 0), ("s", 1, 1), ("s", 2, 1)],         # objects interleaved
+    [("b", 2, 3), ("a", 1, 1), ("b", 2, 3), ("a", 1, 0)],         # ties keep their order
+    []])
+def test_typed_rows_is_the_table_pandas_builds(keys: list[tuple[Any, ...]]) -> None:
+    """SequenceScorer.take's table: the dtypes, order and values of _typed(DataFrame)."""
+    from ivos_bench.evaluate import scoring as sc
+
+    rows = _rows(SCORE_COLUMNS, keys)
+    pd.testing.assert_frame_equal(sc.typed_rows(rows, sc.SORT_KEYS),
+                                  sc._typed(pd.DataFrame(rows), sc.SORT_KEYS))
+    pairs = _rows(sc.PAIR_COLUMNS, [(*k, 5 - n % 2) for n, k in enumerate(keys)])
+    pd.testing.assert_frame_equal(sc.typed_rows(pairs, sc.PAIR_SORT_KEYS),
+                                  sc._typed(pd.DataFrame(pairs), sc.PAIR_SORT_KEYS))
+
+
+def test_scorer_take_matches_score_sequence() -> None:
+    from ivos_bench.evaluate.scoring import SequenceScorer
+
+    idx = _two_object_index()
+    seq = "tasks/pouring/robot/s01"
+    gt = idx.data[seq][0]
+    preds = {i: np.where(gt[i] == 255, 0, gt[i]).astype(np.uint8) for i in (4, 1, 2)}
+    ev = FakeEvaluation(seq, (4, 1, 2), (2, 1), "tasks")
+    scorer = SequenceScorer(idx, ev)
+    for i, p in preds.items():  # out of frame order: take sorts
+        scorer.frame(i, p)
+    pd.testing.assert_frame_equal(scorer.take(), score_sequence(idx, ev, preds))
