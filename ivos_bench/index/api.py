@@ -9,6 +9,7 @@ DataFrames whose missing values are ``None``.
 from __future__ import annotations
 
 import io
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -224,23 +225,60 @@ class Index:
                             file=self.path)
         return pos
 
+    def _local_files(self, seq: str) -> _LocalFiles | None:
+        """``seq``'s frame images and mask files as absolute path strings per frame index
+        (what :meth:`image` and :meth:`mask` look up for an int frame, worked out once per
+        sequence); None when the dataset is not a local folder."""
+        if not isinstance(self.root, Path):
+            return None
+        got: _LocalFiles | None = self._fast.get(("files", seq))
+        if got is None:
+            root = str(self.root)
+            cols = self._columns("frames", _FRAME_COLUMNS)
+            frames, masks = self._grouped("frames"), self._grouped("masks")
+            mcols = self._columns("masks", ("file", "kind"))
+            images: dict[int, str] = {}
+            mask_files: dict[int, tuple[str, str, str, int, int]] = {}
+            for fi in dict.fromkeys(int(k) for k in cols["frame_index"][frames.rows(seq)]):
+                pos = frames.last(seq, fi)
+                assert pos is not None
+                images[fi] = os.path.join(root, cols["file"][pos])
+                mpos = masks.last(seq, fi) if cols["annotated"][pos] else None
+                if mpos is not None and str(mcols["kind"][mpos]) != "fbms":
+                    file = str(mcols["file"][mpos])
+                    mask_files[fi] = (os.path.join(root, file), file, str(mcols["kind"][mpos]),
+                                      int(cols["height"][pos]), int(cols["width"][pos]))
+            got = _LocalFiles(images, mask_files)
+            self._fast[("files", seq)] = got  # one assignment: threads racing build equal ones
+        return got
+
     def image(self, seq: str, frame: int | str) -> np.ndarray:
         """The frame as uint8 (H, W, 3) RGB. ``frame`` is an index or a frame name."""
         import cv2
 
-        pos = self._frame_position(seq, frame)
-        path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][pos]
         rgb = getattr(cv2, "IMREAD_COLOR_RGB", None)  # OpenCV >= 4.10: decoded as RGB
         flag = cv2.IMREAD_COLOR if rgb is None else rgb
-        if isinstance(path, Path):
-            img = cv2.imread(str(path), flag)
+        local = self._local_files(seq) if isinstance(frame, int) else None
+        name = None if local is None else local.images.get(int(frame))
+        if name is not None:
+            img = cv2.imread(name, flag)
+            path: AnyPath | None = None
         else:
-            try:
-                data = path.read_bytes()
-            except OSError as exc:
-                raise InputUnreadable(f"cannot read the frame image: {exc}", file=path) from exc
-            img = cv2.imdecode(np.frombuffer(data, np.uint8), flag)
+            pos = self._frame_position(seq, frame)
+            path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][pos]
+            if isinstance(path, Path):
+                img = cv2.imread(str(path), flag)
+            else:
+                try:
+                    data = path.read_bytes()
+                except OSError as exc:
+                    raise InputUnreadable(f"cannot read the frame image: {exc}",
+                                          file=path) from exc
+                img = cv2.imdecode(np.frombuffer(data, np.uint8), flag)
         if img is None:
+            if path is None:
+                path = self.root / self._columns("frames", _FRAME_COLUMNS)["file"][
+                    self._frame_position(seq, frame)]
             raise InputUnreadable("cannot read the frame image", file=path)
         if rgb is None:
             img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
@@ -251,6 +289,11 @@ class Index:
         object, 255 void. From VIA regions, each area shape is painted in region order (a
         later region overwrites an earlier one); from mask files, values are mapped to
         object ids. IvosError for an unannotated frame."""
+        local = self._local_files(seq) if isinstance(frame, int) else None
+        got = None if local is None else local.masks.get(int(frame))
+        if got is not None:
+            full, file, kind, h, w = got
+            return self._mask_file(seq, file, kind, h, w, full)
         pos = self._frame_position(seq, frame)
         cols = self._columns("frames", _FRAME_COLUMNS)
         if not cols["annotated"][pos]:
@@ -302,30 +345,36 @@ class Index:
             self._fast[("objects", seq)] = got
         return got
 
-    def _mask_file(self, seq: str, file: str, kind: str, h: int, w: int) -> np.ndarray:
-        from PIL import Image
-
+    def _mask_file(self, seq: str, file: str, kind: str, h: int, w: int,
+                   full: str | None = None) -> np.ndarray:
+        """The label map of mask ``file`` (``full``: its absolute local path, when known)."""
         from ivos_bench.png import fast_decode
 
-        path = self.root / file
         if kind == "fbms":  # region codes (grey or packed RGB) -> ids via source_value
             from ivos_bench.masks import read_region_values
 
-            arr = read_region_values(path)
+            arr = read_region_values(self.root / file)
         else:
             try:
-                data = path.read_bytes()
+                if full is not None:
+                    with open(full, "rb") as fh:
+                        data = fh.read()
+                else:
+                    data = (self.root / file).read_bytes()
                 fast = fast_decode(data)  # None: not 8-bit grey/palette
                 if fast is not None:
                     arr = fast
                 else:
+                    from PIL import Image
+
                     with Image.open(io.BytesIO(data)) as im:
                         arr = np.asarray(im)
             except OSError as exc:
-                raise InputUnreadable(f"cannot read the mask: {exc}", file=path) from exc
+                raise InputUnreadable(f"cannot read the mask: {exc}",
+                                      file=self.root / file) from exc
         if arr.shape[:2] != (h, w) or arr.ndim != 2:
             raise IvosError(f"mask is {arr.shape[1]}x{arr.shape[0]}, the frame {w}x{h}",
-                            file=path)
+                            file=self.root / file)
         if kind == "binary":
             return (arr != 0).astype(np.uint8)
         if kind == "palette":
@@ -354,6 +403,16 @@ class Index:
             lut[ids] = True
             return lut[labels]
         return np.isin(labels, ids)
+
+
+@dataclass(frozen=True)
+class _LocalFiles:
+    """A sequence's files in a local dataset folder: frame index -> the image's absolute
+    path; frame index -> (absolute path, dataset-relative path, kind, height, width) of
+    the mask file of an annotated frame (FBMS region files left out)."""
+
+    images: dict[int, str]
+    masks: dict[int, tuple[str, str, str, int, int]]
 
 
 @dataclass(frozen=True)

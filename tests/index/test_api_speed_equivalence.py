@@ -7,6 +7,7 @@ per-sequence table getters and the errors; and after pickling the index."""
 from __future__ import annotations
 
 import pickle
+import re
 from pathlib import Path
 from typing import Any
 
@@ -119,3 +120,48 @@ def test_pickled_index_rebuilds_its_lookups(synth_index: Index, tmp_path: Path) 
     assert clone._fast == {}  # derived lookups are not pickled
     np.testing.assert_array_equal(clone.mask(seq, fi), before)
     assert _check_every_frame(clone, images=1) == len(clone.table("frames"))
+
+
+def test_int_frames_read_the_cached_local_paths_with_the_same_errors(
+        tmp_path: Path) -> None:
+    """An int frame of a local dataset reads its files through the per-sequence path
+    strings (no Path per call); a missing or broken file gives the error, naming the same
+    path, that the general path (a frame name) gives."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "layouts"))
+    from ivos_layout_builders import make_davis
+
+    from ivos_bench.errors import InputUnreadable
+
+    build_index(make_davis(tmp_path / "ds"), tmp_path / "idx")
+    idx = open_index(tmp_path / "idx")
+    seq = idx.sequence_ids()[0]
+    frames = idx.frames(sequence=seq)
+    fi, name, file = (int(frames["frame_index"].iloc[0]), str(frames["name"].iloc[0]),
+                      str(frames["file"].iloc[0]))
+    _same(idx.mask(seq, fi), idx.mask(seq, name))
+    _same(idx.image(seq, fi), idx.image(seq, name))
+    local = idx._fast[("files", seq)]
+    assert local.images[fi] == str(idx.root / file)
+    full, mask_file, _, h, w = local.masks[fi]
+    assert full == str(idx.root / mask_file) and (h, w) == idx.mask(seq, fi).shape
+    Path(full).write_bytes(b"not a png")
+    Path(local.images[fi]).unlink()
+    for fn in (idx.mask, idx.image):
+        with pytest.raises(InputUnreadable) as by_index:
+            fn(seq, fi)
+        with pytest.raises(InputUnreadable) as by_name:
+            fn(seq, name)
+        # (Pillow's message names its buffer object by its address)
+        assert (re.sub("0x[0-9a-f]+", "", str(by_index.value))
+                == re.sub("0x[0-9a-f]+", "", str(by_name.value)))
+        assert str(by_index.value).startswith(str(Path(full) if fn == idx.mask
+                                                  else idx.root / file))
+    Path(full).unlink()
+    with pytest.raises(InputUnreadable) as missing:
+        idx.mask(seq, fi)
+    assert "cannot read the mask" in str(missing.value)
+    with pytest.raises(InputUnreadable) as missing_named:
+        idx.mask(seq, name)
+    assert str(missing.value) == str(missing_named.value)
