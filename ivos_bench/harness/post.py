@@ -1,14 +1,17 @@
 """Encoding and scoring a unit's outputs beside the segmenter.
 
-:class:`FramePost` takes each validated output of a scored frame and, on two helper
-threads (zlib, the PNG decoder and the metrics release the GIL), encodes its files
-(RUN_DIR-relative paths, docs/runs.md) and scores it (its ground truth read and J/F
+:class:`FramePost` takes each validated output of a scored frame and, on one helper
+thread (zlib, the PNG decoder and the metrics release the GIL), encodes its files
+(RUN_DIR-relative paths, docs/runs.md) and then scores it (its ground truth read and J/F
 computed as it arrives; the table built once per evaluated sequence), so the segmenter
-never waits for either and little is left to do when a sequence ends.
+waits for neither and little is left to do when a sequence ends. One hand-off per frame:
+a thread each for encoding and scoring cost two (the wake-ups, not the work, dominate on
+small frames).
 """
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -30,10 +33,11 @@ if TYPE_CHECKING:
 
 
 class FramePost:
-    """Encodes (one helper thread) and scores (another) the scored frames, each in
-    submission order; at most :data:`IN_FLIGHT` frames are pending. ``files`` (a list the
-    caller owns) fills in frame order, ``scores`` with one table per evaluated sequence
-    (at :meth:`end_evaluation`); ``on_frame(1)`` is called as each frame is scored.
+    """Encodes and scores the scored frames on one helper thread, in submission order
+    (each frame encoded, then scored); at most :data:`IN_FLIGHT` frames are pending.
+    ``files`` (a list the caller owns) fills in frame order, ``scores`` with one table per
+    evaluated sequence (at :meth:`end_evaluation`); ``on_frame(1)`` is called as each frame
+    is scored.
     ``merge``: the frame's sequence is predicted by several units, so its probability is
     staged for the merge instead of written as a prediction."""
 
@@ -43,26 +47,36 @@ class FramePost:
         self.idx, self.ordinal, self.save_probabilities = idx, ordinal, save_probabilities
         self.files, self.scores, self.on_frame = files, scores, on_frame
         self.frames = 0
-        self.encoder = ThreadPoolExecutor(1, thread_name_prefix="ivos-encode")
-        self.scorer = ThreadPoolExecutor(1, thread_name_prefix="ivos-score")
+        self.helper = ThreadPoolExecutor(1, thread_name_prefix="ivos-post")
         self.pending: deque[Future[None]] = deque()
         self.scorer_of: SequenceScorer | None = None
 
-    def _submit(self, pool: ThreadPoolExecutor, fn: Callable[..., None], *args: Any) -> None:
-        while len(self.pending) >= 2 * IN_FLIGHT:
+    def _submit(self, fn: Callable[..., None], *args: Any) -> None:
+        while len(self.pending) >= IN_FLIGHT:
             self.pending.popleft().result()
-        self.pending.append(pool.submit(fn, *args))
+        self.pending.append(self.helper.submit(fn, *args))
 
     def frame(self, ev: Any, i: int, name: str, out: Output, label: int, merge: bool) -> None:
         """Hand over scored frame ``i`` (called ``name``) of ``ev``, predicted as ``label``."""
         # q now: out.arr may be the segmenter's buffer, reused for its next frame
         q = out.q() if merge or self.save_probabilities else None
-        self._submit(self.encoder, self._encode, ev.sequence_id, name, out.fg, q, label, merge)
-        self._submit(self.scorer, self._score, ev, i, out.fg, label)
+        self._submit(self._frame, ev, i, name, out.fg, q, label, merge)
 
     def end_evaluation(self, ev: Any) -> None:
         """Score what is left of ``ev``'s frames."""
-        self._submit(self.scorer, self._flush, ev)
+        self._submit(self._flush, ev)
+
+    def _frame(self, ev: Any, i: int, name: str, fg: NDArray[np.bool_],
+               q: NDArray[np.uint8] | None, label: int, merge: bool) -> None:
+        """Encode, then score, one frame; the frame is scored even when its encoding
+        fails, and the encoding's error is the one raised (the first, in frame order)."""
+        try:
+            self._encode(ev.sequence_id, name, fg, q, label, merge)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                self._score(ev, i, fg, label)
+            raise
+        self._score(ev, i, fg, label)
 
     def _encode(self, seq: str, name: str, fg: NDArray[np.bool_], q: NDArray[np.uint8] | None,
                 label: int, merge: bool) -> None:
@@ -106,7 +120,7 @@ class FramePost:
         return files, scores
 
     def finish(self) -> None:
-        """Wait for everything; re-raises the first error of a helper thread."""
+        """Wait for everything; re-raises the first error of the helper thread."""
         try:
             while self.pending:
                 self.pending.popleft().result()
@@ -114,6 +128,5 @@ class FramePost:
             self.close()
 
     def close(self) -> None:
-        """Stop the helper threads (pending work is cancelled)."""
-        self.encoder.shutdown(wait=True, cancel_futures=True)
-        self.scorer.shutdown(wait=True, cancel_futures=True)
+        """Stop the helper thread (pending work is cancelled)."""
+        self.helper.shutdown(wait=True, cancel_futures=True)
