@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import datetime as _dt
 import io
+import os
 import threading
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ivos_bench import run_folder as rf
@@ -62,6 +64,17 @@ def parquet_bytes(df: Any, metadata: dict[str, str] | None = None) -> bytes:
     buf = io.BytesIO()
     pq.write_table(table, buf, compression="zstd")
     return buf.getvalue()
+
+
+def _count_png(folder: str) -> int:
+    """How many entries of local ``folder`` have the suffix ``.png`` (as ``Path.suffix``
+    says: ``.png`` alone is a name without one); 0 when it is not a folder. The names
+    only, no Path per entry: run.json counts them at every save."""
+    try:
+        names = os.listdir(folder)
+    except (FileNotFoundError, NotADirectoryError):
+        return 0
+    return sum(1 for n in names if n.endswith(".png") and len(n) > 4)
 
 
 class RunState:
@@ -130,6 +143,8 @@ class RunState:
         frames = 0
         if self._predicted is not None:
             frames = len(self._predicted.get(seq, ()))
+        elif isinstance(self.dir, Path):
+            frames = _count_png(os.path.join(self.dir, rf.PREDICTIONS, seq))
         elif (folder := self.dir / rf.PREDICTIONS / seq).is_dir():
             frames = sum(1 for p in folder.iterdir() if p.suffix == ".png")
         return {"units": ords, "status": status, "frames": frames}

@@ -312,3 +312,20 @@ def test_a_scored_teaching_frame_is_read_once_and_given_as_read(davis_index: Pat
                           tmp_path / "wiped", progress=False)
     assert files(tmp_path / "wiped") == files(tmp_path / "plain")  # not the wiped pixels
     assert wiped.scores["J"].tolist() == plain.scores["J"].tolist()
+
+
+def test_run_json_counts_predictions_as_path_suffix_does(tmp_path: Path) -> None:
+    """The frames of a sequence in run.json: the entries of its prediction folder whose
+    ``Path.suffix`` is ``.png`` (counted from the names, without a Path each)."""
+    from ivos_bench.harness.run_state import _count_png
+
+    folder = tmp_path / "predictions" / "seq"
+    folder.mkdir(parents=True)
+    for name in ("00000.png", "00001.png", ".png", "..png", ".00002.png.77.tmp", "a.PNG",
+                 "b.jpg", "png", "c.png.bak"):
+        (folder / name).write_bytes(b"")
+    (folder / "sub.png").mkdir()
+    want = sum(1 for p in folder.iterdir() if p.suffix == ".png")
+    assert _count_png(str(folder)) == want == 4
+    assert _count_png(str(tmp_path / "missing")) == 0
+    assert _count_png(str(folder / "00000.png")) == 0  # a file, not a folder
