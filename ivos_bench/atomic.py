@@ -32,6 +32,9 @@ if TYPE_CHECKING:
 from ivos_bench.errors import IvosError
 
 _NEW_FILE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+#: ``open(path, "wb")``'s flags.
+_WRITE_FILE = (os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_CLOEXEC", 0)
+               | getattr(os, "O_BINARY", 0))
 _TRIES = 100
 
 
@@ -60,11 +63,13 @@ def _new_temp_dir(path: Path) -> Path:
     raise FileExistsError(errno.EEXIST, "no free temporary name", str(path))
 
 
-def _fsync_path(path: str | Path) -> None:
+def _fsync_path(path: str | Path, is_dir: bool | None = None) -> None:
     """Flush the file or folder ``path`` to disk (for a folder: its entries, so that a
     rename into it survives a crash). Folders are skipped on Windows, which cannot open
-    them, and on filesystems that do not fsync folders (EINVAL, ENOTSUP)."""
-    is_dir = os.path.isdir(path)
+    them, and on filesystems that do not fsync folders (EINVAL, ENOTSUP). ``is_dir``:
+    whether it is a folder, when the caller knows (None: looked up)."""
+    if is_dir is None:
+        is_dir = os.path.isdir(path)
     if is_dir and os.name == "nt":
         return
     fd = os.open(path, os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if is_dir else 0))
@@ -107,17 +112,18 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_forget_sync_threads)
 
 
-def _fsync_all(paths: Sequence[str | Path]) -> None:
-    """:func:`_fsync_path` each of ``paths`` on :data:`SYNC_THREADS` threads; the first
-    error is raised once all are done."""
+def _fsync_all(paths: Sequence[str | Path], is_dir: bool | None = None) -> None:
+    """:func:`_fsync_path` each of ``paths`` (``is_dir``: all folders, all files, or
+    None: each looked up) on :data:`SYNC_THREADS` threads; the first error is raised once
+    all are done."""
     if len(paths) <= 1:
         for p in paths:
-            _fsync_path(p)
+            _fsync_path(p, is_dir)
         return
     from concurrent.futures import wait
 
     pool = _sync_threads()
-    futures = [pool.submit(_fsync_path, p) for p in paths]
+    futures = [pool.submit(_fsync_path, p, is_dir) for p in paths]
     wait(futures)
     for f in futures:
         f.result()
@@ -211,9 +217,9 @@ class AtomicWriter:
 
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
-        self._made: set[Path] = set()
+        self._made: dict[Path, str] = {}  # folder -> its path as text
         self._dirty: set[Path] = set()
-        self._staged: dict[Path, Path] = {}
+        self._staged: dict[Path, str] = {}  # path -> its temporary sibling
         self._suffix = f".{os.getpid()}.tmp"
 
     def write(self, rel: str | Path, data: bytes) -> Path:
@@ -222,18 +228,25 @@ class AtomicWriter:
         failed write removes the temporary file."""
         path = self.root / rel
         folder = path.parent
-        if folder not in self._made:
+        where = self._made.get(folder)
+        if where is None:
             missing = folder
             while not missing.exists():  # each folder created here is a new entry
                 self._dirty.add(missing.parent)
                 missing = missing.parent
             folder.mkdir(parents=True, exist_ok=True)
-            self._made.add(folder)
-        tmp = folder / f".{path.name}{self._suffix}"
+            where = self._made[folder] = os.fspath(folder)
+        # the temporary name as text and os-level I/O: a run writes a file per frame
+        tmp = os.path.join(where, f".{path.name}{self._suffix}")
         self._staged.pop(path, None)
         try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
+            fd = os.open(tmp, _WRITE_FILE, 0o666)
+            try:
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(fd, view):]
+            finally:
+                os.close(fd)
         except BaseException:
             with contextlib.suppress(FileNotFoundError):
                 os.unlink(tmp)
@@ -247,12 +260,12 @@ class AtomicWriter:
         interrupted write is); those renamed stay."""
         staged, self._staged = self._staged, {}
         try:
-            _fsync_all(list(staged.values()))
+            _fsync_all(list(staged.values()), is_dir=False)
             for path in list(staged):
                 os.replace(staged[path], path)
                 del staged[path]
                 self._dirty.add(path.parent)
-            _fsync_all(sorted(self._dirty))
+            _fsync_all(sorted(self._dirty), is_dir=True)
             self._dirty.clear()
         except BaseException:
             for tmp in staged.values():

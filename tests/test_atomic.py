@@ -370,3 +370,45 @@ def test_a_forked_child_syncs_with_threads_of_its_own(tmp_path: Path) -> None:
     assert os.waitstatus_to_exitcode(status) == 0
     assert sorted(p.name for p in (tmp_path / "child").iterdir()) == sorted(
         f"{i}.png" for i in range(10))
+
+
+def test_atomic_writer_writes_short_writes_whole_and_syncs_without_a_stat_per_file(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The writer loops over short ``os.write``s (it writes through ``os`` calls, not a
+    file object), gives ``open(path, "wb")``'s mode, and its sync fsyncs the staged files
+    and folders without asking which are folders (it knows)."""
+    from ivos_bench import atomic
+
+    real_write = os.write
+    monkeypatch.setattr(atomic.os, "write", lambda fd, data: real_write(fd, bytes(data)[:3]))
+    writer = AtomicWriter(tmp_path / "run")
+    payload = bytes(range(256)) * 5
+    for i in range(3):
+        writer.write(f"predictions/s/{i:05d}.png", payload[i:])
+    monkeypatch.undo()
+    looked_up: list[object] = []
+    synced: list[int] = []
+    real_isdir, real_fsync = os.path.isdir, os.fsync
+
+    def isdir(path: str) -> bool:
+        looked_up.append(path)
+        return real_isdir(path)
+
+    def fsync(fd: int) -> None:
+        synced.append(fd)
+        real_fsync(fd)
+
+    monkeypatch.setattr(atomic.os.path, "isdir", isdir)
+    monkeypatch.setattr(atomic.os, "fsync", fsync)
+    writer.sync()
+    assert looked_up == []
+    # the files; the folders written into or created: s, predictions, run, tmp_path
+    assert len(synced) == 3 + 4
+    folder = tmp_path / "run" / "predictions" / "s"
+    for i in range(3):
+        path = folder / f"{i:05d}.png"
+        assert path.read_bytes() == payload[i:]
+        umask = os.umask(0)
+        os.umask(umask)
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+    assert sorted(p.name for p in folder.iterdir()) == ["00000.png", "00001.png", "00002.png"]
