@@ -122,11 +122,25 @@ def _fsync_all(paths: Sequence[str | Path], is_dir: bool | None = None) -> None:
         return
     from concurrent.futures import wait
 
+    # one task per thread, each taking the next path until none is left (a task per path
+    # cost a hand-off, and a wake-up, per file of a run)
+    todo = iter(enumerate(paths))
+    errors: list[tuple[int, BaseException]] = []
+
+    def drain() -> None:
+        for i, p in todo:
+            try:
+                _fsync_path(p, is_dir)
+            except BaseException as exc:  # raised once all are done
+                errors.append((i, exc))
+
     pool = _sync_threads()
-    futures = [pool.submit(_fsync_path, p, is_dir) for p in paths]
+    futures = [pool.submit(drain) for _ in range(min(SYNC_THREADS, len(paths)))]
     wait(futures)
     for f in futures:
         f.result()
+    if errors:
+        raise min(errors, key=lambda e: e[0])[1]  # the first in the order of paths
 
 
 @contextlib.contextmanager

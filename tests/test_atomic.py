@@ -6,6 +6,7 @@ import os
 import stat
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -412,3 +413,38 @@ def test_atomic_writer_writes_short_writes_whole_and_syncs_without_a_stat_per_fi
         os.umask(umask)
         assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
     assert sorted(p.name for p in folder.iterdir()) == ["00000.png", "00001.png", "00002.png"]
+
+
+def test_a_batch_takes_one_task_per_fsync_thread_and_raises_the_first_error_in_order(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """60 files are fsynced by at most SYNC_THREADS tasks (not a task each), every one of
+    them; of several failures, the first file's error is raised."""
+    from ivos_bench import atomic
+
+    pool = atomic._sync_threads()
+    submitted: list[object] = []
+
+    class Counting:
+        def submit(self, fn: Any, *args: Any) -> Any:
+            submitted.append(fn)
+            return pool.submit(fn, *args)
+
+    monkeypatch.setattr(atomic, "_sync_threads", lambda: Counting())
+    paths = []
+    for i in range(60):
+        paths.append(tmp_path / f"{i:02d}.bin")
+        paths[-1].write_bytes(b"x")
+    synced: list[str] = []
+    real = atomic._fsync_path
+
+    def fsync_path(path: str | Path, is_dir: bool | None = None) -> None:
+        synced.append(str(path))
+        if Path(path).name in ("07.bin", "41.bin"):
+            raise OSError(5, f"Input/output error on {Path(path).name}")
+        real(path, is_dir)
+
+    monkeypatch.setattr(atomic, "_fsync_path", fsync_path)
+    with pytest.raises(OSError, match=r"on 07\.bin"):
+        atomic._fsync_all(paths, is_dir=False)
+    assert 1 <= len(submitted) <= atomic.SYNC_THREADS
+    assert sorted(synced) == sorted(str(p) for p in paths)  # every one, once
