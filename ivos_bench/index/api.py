@@ -242,12 +242,18 @@ class Index:
             for fi in dict.fromkeys(int(k) for k in cols["frame_index"][frames.rows(seq)]):
                 pos = frames.last(seq, fi)
                 assert pos is not None
-                images[fi] = os.path.join(root, cols["file"][pos])
+                if isinstance(cols["file"][pos], str):  # else the general path's error
+                    images[fi] = os.path.join(root, cols["file"][pos])
                 mpos = masks.last(seq, fi) if cols["annotated"][pos] else None
-                if mpos is not None and str(mcols["kind"][mpos]) != "fbms":
-                    file = str(mcols["file"][mpos])
-                    mask_files[fi] = (os.path.join(root, file), file, str(mcols["kind"][mpos]),
-                                      int(cols["height"][pos]), int(cols["width"][pos]))
+                if mpos is None:
+                    continue
+                file, kind = mcols["file"][mpos], mcols["kind"][mpos]
+                try:
+                    h, w = int(cols["height"][pos]), int(cols["width"][pos])
+                except (TypeError, ValueError):  # a missing size: the general path's error
+                    continue
+                if isinstance(file, str) and isinstance(kind, str) and kind != "fbms":
+                    mask_files[fi] = (os.path.join(root, file), file, kind, h, w)
             got = _LocalFiles(images, mask_files)
             self._fast[("files", seq)] = got  # one assignment: threads racing build equal ones
         return got

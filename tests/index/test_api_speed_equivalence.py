@@ -165,3 +165,33 @@ def test_int_frames_read_the_cached_local_paths_with_the_same_errors(
     with pytest.raises(InputUnreadable) as missing_named:
         idx.mask(seq, name)
     assert str(missing.value) == str(missing_named.value)
+
+
+def test_a_frame_without_a_file_or_size_fails_alone_as_before(tmp_path: Path) -> None:
+    """A row the per-sequence paths cannot hold (no file, no size) is left to the general
+    path, which raises what it raised; the sequence's other frames still read."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "layouts"))
+    from ivos_layout_builders import make_davis
+
+    build_index(make_davis(tmp_path / "ds"), tmp_path / "idx")
+    for broken in ("file", "height"):
+        idx = open_index(tmp_path / "idx")
+        frames = idx.table("frames")
+        seq = str(frames["sequence_id"].iloc[0])
+        mine = frames.index[(frames["sequence_id"] == seq) & frames["annotated"]]
+        bad, good = int(mine[0]), int(mine[1])
+        frames.loc[bad, broken] = None
+        names = frames["name"]
+        fi_bad, fi_good = int(frames["frame_index"][bad]), int(frames["frame_index"][good])
+        for fn in (idx.mask, idx.image):
+            _same(fn(seq, fi_good), fn(seq, str(names[good])))
+            errors: list[tuple[str, str] | None] = []
+            for key in (fi_bad, str(names[bad])):
+                try:
+                    fn(seq, key)
+                    errors.append(None)
+                except Exception as exc:  # what the general path raises for this row
+                    errors.append((type(exc).__name__, str(exc)))
+            assert errors[0] == errors[1], (broken, fn)
