@@ -5,7 +5,8 @@ started by a forkserver that has imported ``preload`` once (so each worker start
 the heavy modules loaded) or, with one worker, in this process as the caller consumes.
 Results are lazy: the caller's work on one result overlaps the computing of the next.
 The results and their order do not depend on ``workers``; an exception of ``fn`` reaches
-the caller as it was raised (pickled back).
+the caller as it was raised (pickled back). Workers run with the caller's environment as
+it is when the pool starts (:func:`adopt_environment`).
 """
 
 from __future__ import annotations
@@ -32,6 +33,24 @@ def start_forkserver(preload: Sequence[str] = ()) -> None:
     forkserver.ensure_running()
 
 
+def adopt_environment(env: dict[str, str]) -> None:
+    """Make ``env`` this process's environment: what a worker of a pool runs first
+    (:func:`pool_environment`). A forkserver's children otherwise have the environment of
+    the moment the forkserver started, not the caller's of the moment the pool starts."""
+    import os
+
+    os.environ.clear()
+    os.environ.update(env)
+
+
+def pool_environment() -> tuple[dict[str, str]]:
+    """The ``initargs`` of :func:`adopt_environment` for a pool started now: this
+    process's environment as it is, as a spawned worker would inherit it."""
+    import os
+
+    return (dict(os.environ),)
+
+
 @contextmanager
 def process_map(fn: Callable[[J], R], jobs: Sequence[J], workers: int,
                 preload: Sequence[str] = ()) -> Iterator[Iterator[R]]:
@@ -46,5 +65,7 @@ def process_map(fn: Callable[[J], R], jobs: Sequence[J], workers: int,
     start_forkserver(preload)
     ctx = multiprocessing.get_context("forkserver")
     chunk = max(1, min(8, len(jobs) // (4 * workers)))
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
+                             initializer=adopt_environment,
+                             initargs=pool_environment()) as pool:
         yield pool.map(fn, jobs, chunksize=chunk)

@@ -91,3 +91,18 @@ def test_a_killed_worker_process_loses_only_its_sequence_in_flight(
     longest = max(uninterrupted.values())
     assert 1 <= redone <= 2 * longest
     assert run_digest(out) == run_digest(whole)
+
+
+def test_worker_processes_see_the_environment_of_the_run(
+        release_index: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A forkserver already running (here started first, as ``index`` starts one) was
+    started with another environment: the run's workers still get the caller's."""
+    from ivos_bench.parallel import start_forkserver
+
+    monkeypatch.delenv("IVOS_TEST_SEGMENT_LOG", raising=False)
+    start_forkserver()
+    log = tmp_path / "segmented.log"
+    monkeypatch.setenv("IVOS_TEST_SEGMENT_LOG", str(log))
+    assert run_segmenter(release_index, SPEC, "hri", tmp_path / "run", workers=2,
+                         progress=False).ok
+    assert sum(_segmented(log).values()) > 0  # the workers wrote where the variable says
