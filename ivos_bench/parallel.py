@@ -6,14 +6,18 @@ the heavy modules loaded) or, with one worker, in this process as the caller con
 Results are lazy: the caller's work on one result overlaps the computing of the next.
 The results and their order do not depend on ``workers``; an exception of ``fn`` reaches
 the caller as it was raised (pickled back). Workers run with the caller's environment as
-it is when the pool starts (:func:`adopt_environment`).
+it is when the pool starts (:func:`process_pool`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
+
+if TYPE_CHECKING:
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing.context import BaseContext
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -33,22 +37,24 @@ def start_forkserver(preload: Sequence[str] = ()) -> None:
     forkserver.ensure_running()
 
 
-def adopt_environment(env: dict[str, str]) -> None:
-    """Make ``env`` this process's environment: what a worker of a pool runs first
-    (:func:`pool_environment`). A forkserver's children otherwise have the environment of
-    the moment the forkserver started, not the caller's of the moment the pool starts."""
+def _adopt_environment(env: dict[str, str]) -> None:
+    """Make ``env`` this process's environment (a pool worker's first step)."""
     import os
 
     os.environ.clear()
     os.environ.update(env)
 
 
-def pool_environment() -> tuple[dict[str, str]]:
-    """The ``initargs`` of :func:`adopt_environment` for a pool started now: this
-    process's environment as it is, as a spawned worker would inherit it."""
+def process_pool(workers: int, context: BaseContext) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes of ``context`` whose workers take this process's
+    environment as it is now, as spawned ones would inherit it: a forkserver's children
+    otherwise have the environment of the moment the forkserver started (e.g. by an
+    ``index`` earlier in this process)."""
     import os
+    from concurrent.futures import ProcessPoolExecutor
 
-    return (dict(os.environ),)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                               initializer=_adopt_environment, initargs=(dict(os.environ),))
 
 
 @contextmanager
@@ -60,12 +66,9 @@ def process_map(fn: Callable[[J], R], jobs: Sequence[J], workers: int,
         yield map(fn, jobs)
         return
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
 
     start_forkserver(preload)
     ctx = multiprocessing.get_context("forkserver")
     chunk = max(1, min(8, len(jobs) // (4 * workers)))
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
-                             initializer=adopt_environment,
-                             initargs=pool_environment()) as pool:
+    with process_pool(min(workers, len(jobs)), ctx) as pool:
         yield pool.map(fn, jobs, chunksize=chunk)

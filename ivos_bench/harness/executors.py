@@ -24,7 +24,7 @@ from typing import Any
 
 from ivos_bench.errors import IvosError
 from ivos_bench.harness.worker import SequencePart, UnitResult, UnitTask, execute_unit
-from ivos_bench.parallel import adopt_environment, pool_environment
+from ivos_bench.parallel import process_pool
 from ivos_bench.vocab import EXECUTORS
 
 #: Seconds to wait for a Dask scheduler at ``--address``.
@@ -86,11 +86,7 @@ class ProcessExecutor:
         if not tasks:
             return
         ctx = _mp_context()
-        # each worker takes this process's environment as it is now, as a spawned one
-        # would (a forkserver started earlier, e.g. by `index`, holds an older one)
-        self._pool = cf.ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)),
-                                            mp_context=ctx, initializer=adopt_environment,
-                                            initargs=pool_environment())
+        self._pool = process_pool(min(self.workers, len(tasks)), ctx)
         parts: Any = None
         if on_part is None:  # whole units only
             pending = {self._pool.submit(execute_unit, task) for task in tasks}

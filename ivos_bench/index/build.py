@@ -69,7 +69,7 @@ _log = logging.getLogger(__name__)
 PARQUET_COMPRESSION = "zstd"
 #: Point values per coordinate column at which the regions parsed so far become a row group
 #: of ``regions.parquet``, encoded while the next files are parsed instead of all at the
-#: end (the files of the ``full`` synthetic world: 22 row groups). Fewer values: one.
+#: end (the files of the ``full`` synthetic world: 21 row groups). Fewer values: one.
 REGION_ROW_GROUP_VALUES = 1 << 20
 
 
