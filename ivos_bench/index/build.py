@@ -67,6 +67,21 @@ _log = logging.getLogger(__name__)
 
 #: The compression of every table's Parquet file.
 PARQUET_COMPRESSION = "zstd"
+
+
+def parquet_options(schema: pa.Schema) -> dict[str, Any]:
+    """``pq.ParquetWriter``/``pq.write_table`` options of a table of ``schema``: zstd, and
+    float lists (the region points) as BYTE_STREAM_SPLIT instead of a dictionary of their
+    values: 19% smaller and a fifth cheaper to write on the ``full`` synthetic world
+    (benchmarks/results/index.md)."""
+    lists = [f"{f.name}.list.element" for f in schema
+             if pa.types.is_list(f.type) and pa.types.is_floating(f.type.value_type)]
+    if not lists:
+        return {"compression": PARQUET_COMPRESSION}
+    return {"compression": PARQUET_COMPRESSION,
+            "use_dictionary": [f.name for f in schema if f"{f.name}.list.element" not in lists],
+            "column_encoding": dict.fromkeys(lists, "BYTE_STREAM_SPLIT")}
+
 #: Point values per coordinate column at which the regions parsed so far become a row group
 #: of ``regions.parquet``, encoded while the next files are parsed instead of all at the
 #: end (the files of the ``full`` synthetic world: 21 row groups). Fewer values: one.
@@ -152,7 +167,7 @@ class _RowGroupStream:
     def __init__(self, schema: pa.Schema) -> None:
         self.schema = schema
         self.sink = pa.BufferOutputStream()
-        self.writer = pq.ParquetWriter(self.sink, schema, compression=PARQUET_COMPRESSION)
+        self.writer = pq.ParquetWriter(self.sink, schema, **parquet_options(schema))
 
     def write(self, table: pa.Table) -> None:
         self.writer.write_table(table, row_group_size=max(1, table.num_rows))
@@ -639,8 +654,8 @@ def build_index(root: str | AnyPath, out: str | AnyPath, *, layout: str | None =
 
 
 def _parquet_bytes(table: pa.Table) -> bytes:
-    """A table as the bytes of one zstd-compressed Parquet file (written in one piece, on a
-    disk or as one object in a store)."""
+    """A table as the bytes of one Parquet file (:func:`parquet_options`; written in one
+    piece, on a disk or as one object in a store)."""
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, compression=PARQUET_COMPRESSION)
+    pq.write_table(table, sink, **parquet_options(table.schema))
     return bytes(sink.getvalue().to_pybytes())

@@ -98,3 +98,32 @@ def test_a_streamed_table_of_another_index_is_refused(
     shutil.copyfile(tmp_path / "raw" / "regions.parquet", davis / "regions.parquet")
     with pytest.raises(IvosError, match=r"regions\.parquet.*fingerprint"):
         open_index(davis)
+
+
+def test_region_points_are_byte_stream_split_in_both_paths(
+        raw: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The point columns are written without a dictionary, as BYTE_STREAM_SPLIT (smaller
+    and cheaper than a dictionary of float values), whole or streamed; every other
+    column keeps its dictionary."""
+    build_index(raw, tmp_path / "whole")
+    monkeypatch.setattr(build, "REGION_ROW_GROUP_VALUES", 1)
+    build_index(raw, tmp_path / "streamed")
+    for idx in ("whole", "streamed"):
+        meta = pq.ParquetFile(tmp_path / idx / "regions.parquet").metadata
+        for g in range(meta.num_row_groups):
+            group = meta.row_group(g)
+            for c in range(group.num_columns):
+                col = group.column(c)
+                if col.path_in_schema.startswith("points_"):
+                    assert "BYTE_STREAM_SPLIT" in col.encodings, col.path_in_schema
+                    assert not col.has_dictionary_page, col.path_in_schema
+                else:
+                    assert col.has_dictionary_page, col.path_in_schema
+
+
+def test_parquet_options_name_only_float_list_columns() -> None:
+    opts = build.parquet_options(TABLES["regions"])
+    assert opts["column_encoding"] == {"points_x.list.element": "BYTE_STREAM_SPLIT",
+                                       "points_y.list.element": "BYTE_STREAM_SPLIT"}
+    assert "points_x" not in opts["use_dictionary"] and "sequence_id" in opts["use_dictionary"]
+    assert build.parquet_options(TABLES["sequences"]) == {"compression": "zstd"}
