@@ -22,6 +22,7 @@ import io
 import json
 import math
 import re
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -78,6 +79,9 @@ class _Ctx:
         self.warnings = issues if issues is not None else warnings
         # file-level VIA quirks: message -> [first frame, region, line, count] (flush())
         self.tallies: dict[str, list[Any]] = {}
+        # False once the file's text is known to hold no JSON array with a true/false
+        # (_bools_in_arrays): then number lists need no scan for bools
+        self.bools_in_arrays = True
 
     def error(self, message: str, frame: str | None = None, region: int | None = None,
               line: int | None = None, column: int | None = None,
@@ -159,23 +163,43 @@ def _all_finite(arr: np.ndarray) -> bool:
     return bool(np.logical_and.reduce(np.isfinite(arr), axis=None))
 
 
-def _bulk(*lists: list[Any]) -> np.ndarray | None:
-    """float64 array of ``lists[0]`` (or, given two lists of equal length, a (2, N) array of
-    both) when every value is a plain finite int/float: the common case, one C-level pass
-    and no Python call per number. None when any is not, for the per-value path to
-    convert it or to name the first bad one."""
-    floats = False
-    for values in lists:
-        types = set(map(type, values))
-        if not _PLAIN_NUMBERS.issuperset(types):
-            return None
-        floats = floats or float in types
+def _bools_in_arrays(text: str) -> bool:
+    """Whether a JSON array in ``text`` may hold ``true``/``false``: such a token preceded,
+    past JSON whitespace, by ``[`` or ``,`` (an object's values follow ``:``). Text inside
+    strings counts too: a false alarm only costs the slower check."""
+    for token in ("true", "false"):
+        i = text.find(token)
+        while i >= 0:
+            j = i - 1
+            while j >= 0 and text[j] in " \t\r\n":
+                j -= 1
+            if j >= 0 and text[j] in "[,":
+                return True
+            i = text.find(token, i + len(token))
+    return False
+
+
+def _bulk(ctx: _Ctx, first: list[Any], second: list[Any] | None = None) -> np.ndarray | None:
+    """float64 array of ``first`` (or, given ``second`` of the same length, a (2, N) array
+    of both) when every value is a plain finite int/float: the common case, converted in
+    C (``struct``, no Python call per number). None when any is not, for the per-value
+    path to convert it or to name the first bad one. ``struct`` refuses strings, None and
+    containers but takes bools as 0/1, so lists are scanned for bools unless the file has
+    none in any array (:attr:`_Ctx.bools_in_arrays`)."""
+    if ctx.bools_in_arrays:
+        for values in (first, second or ()):
+            if not _PLAIN_NUMBERS.issuperset(set(map(type, values))):
+                return None
+    n = len(first) + (0 if second is None else len(second))
     try:
-        arr = np.array(lists[0] if len(lists) == 1 else lists, dtype=np.float64)
-    except (OverflowError, ValueError, TypeError):  # e.g. an int beyond float range
+        packed = (struct.pack(f"{n}d", *first) if second is None
+                  else struct.pack(f"{n}d", *first, *second))
+    except struct.error:  # a string, None, a list, an int beyond float range ...
         return None
-    # ints that convert are finite (too large raises above): only floats can be NaN/inf
-    return arr if not floats or _all_finite(arr) else None
+    arr = np.frombuffer(packed, np.float64)
+    if second is not None:
+        arr = arr.reshape(2, len(first))
+    return arr if _all_finite(arr) else None
 
 
 def _number_array(ctx: _Ctx, value: Any, what: str, frame: str | None, region: int | None,
@@ -183,7 +207,7 @@ def _number_array(ctx: _Ctx, value: Any, what: str, frame: str | None, region: i
     """``value`` (a JSON list) as a float64 array, with :func:`_number`'s rules per value."""
     if not isinstance(value, list):
         raise ctx.error(f"{what} must be a list of numbers", frame, region, line)
-    arr = _bulk(value)
+    arr = _bulk(ctx, value)
     if arr is None:
         arr = np.array([_number(ctx, v, what, frame, region, line) for v in value],
                        dtype=np.float64)
@@ -234,7 +258,7 @@ def _shape_v12(ctx: _Ctx, d: Any, version: int, frame: str | None, region: int |
         raw_x, raw_y = d["all_points_x"], d["all_points_y"]
         xy = None
         if isinstance(raw_x, list) and isinstance(raw_y, list) and len(raw_x) == len(raw_y):
-            xy = _bulk(raw_x, raw_y)  # both lists in one conversion: (2, N)
+            xy = _bulk(ctx, raw_x, raw_y)  # both lists in one conversion: (2, N)
         if xy is None:  # convert value by value: the error names the first bad one
             xs = _number_array(ctx, raw_x, f"{name} all_points_x", frame, region, line)
             ys = _number_array(ctx, raw_y, f"{name} all_points_y", frame, region, line)
@@ -760,6 +784,7 @@ def _parse(ctx: _Ctx, path: AnyPath, text: str, fps: float | None) -> ViaProject
     stripped = text.lstrip()
     if not stripped:
         raise InputUnreadable("empty file, not a VIA file", file=path)
+    ctx.bools_in_arrays = _bools_in_arrays(text)
     if stripped[0] in "{[":
         try:
             data, dups = loads_checked(text)
