@@ -74,13 +74,15 @@ def parquet_options(schema: pa.Schema) -> dict[str, Any]:
     float lists (the region points) as BYTE_STREAM_SPLIT instead of a dictionary of their
     values: 19% smaller and a fifth cheaper to write on the ``full`` synthetic world
     (benchmarks/results/index.md)."""
-    lists = [f"{f.name}.list.element" for f in schema
-             if pa.types.is_list(f.type) and pa.types.is_floating(f.type.value_type)]
-    if not lists:
+    float_lists = [f.name for f in schema
+                   if pa.types.is_list(f.type) and pa.types.is_floating(f.type.value_type)]
+    if not float_lists:
         return {"compression": PARQUET_COMPRESSION}
     return {"compression": PARQUET_COMPRESSION,
-            "use_dictionary": [f.name for f in schema if f"{f.name}.list.element" not in lists],
-            "column_encoding": dict.fromkeys(lists, "BYTE_STREAM_SPLIT")}
+            "use_dictionary": [f.name for f in schema if f.name not in float_lists],
+            "column_encoding": {f"{name}.list.element": "BYTE_STREAM_SPLIT"
+                                for name in float_lists}}
+
 
 #: Point values per coordinate column at which the regions parsed so far become a row group
 #: of ``regions.parquet``, encoded while the next files are parsed instead of all at the
