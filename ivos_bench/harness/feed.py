@@ -1,4 +1,4 @@
-"""Feeding one sequence's frames to a segmenter: frames read ahead on helper threads,
+"""Feeding one sequence's frames to a segmenter: frames read ahead on a helper thread,
 the segmenter's own time measured per frame, ``segment_video`` held to one result per
 frame."""
 
@@ -15,9 +15,8 @@ import numpy as np
 from ivos_bench.harness.outputs import OutputError
 from ivos_bench.segmenter import Segmenter
 
-#: Frames read ahead of the segmenter (on ``ivos_bench.harness.worker.READERS`` threads:
-#: one more than them, so that neither waits while the segmenter takes a frame).
-PREFETCH = 3
+#: Frames read ahead of the segmenter.
+PREFETCH = 2
 
 
 class SegmentClock:
@@ -29,13 +28,11 @@ class SegmentClock:
 
 def read_images(idx: Any, sequence_id: str, frames: list[int], pool: ThreadPoolExecutor
                 ) -> list[np.ndarray]:
-    """The images of ``frames`` in order, read on ``pool`` (a unit's teaching frames,
-    before its pipeline runs). Not on this thread, which is the main one in-process: there
-    glibc's heap returns a freed frame to the system, so the next decode faults its pages
-    in again (573 page faults and 3.3 ms per 480x854 JPEG, against 4 and 1.5 ms on a
-    helper thread; benchmarks/results/harness.md)."""
-    pending = [pool.submit(idx.image, sequence_id, i) for i in frames]
-    return [f.result() for f in pending]
+    """The images of ``frames``, all but the last read on ``pool`` while this thread reads
+    the last (a unit's teaching frames, before its pipeline runs)."""
+    pending = [pool.submit(idx.image, sequence_id, i) for i in frames[:-1]]
+    last = [idx.image(sequence_id, frames[-1])] if frames else []
+    return [f.result() for f in pending] + last
 
 
 def prefetched(idx: Any, sequence_id: str, feed: list[int], pool: ThreadPoolExecutor,

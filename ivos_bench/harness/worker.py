@@ -39,10 +39,6 @@ from ivos_bench.png import encode_grey_png
 from ivos_bench.segmenter import ORACLE_KEY, Segmenter, TeachInfo
 from ivos_bench.storage import StorageSettings, apply_settings
 
-#: Threads that read (decode) a unit's frames ahead of the segmenter: two, so that JPEG
-#: decoding, the largest per-frame cost of a fast segmenter, is not held to one core.
-READERS = 2
-
 #: A finished evaluated sequence of a unit: (the object it was taught, None for the whole
 #: unit; the sequence id). ``UnitTask.done`` lists those a resumed unit skips.
 PartKey = tuple[int | None, str]
@@ -167,7 +163,7 @@ def execute_unit(task: UnitTask, idx: Any = None,
     t_start = time.perf_counter()
     result = UnitResult(task.ordinal, "done", worker=f"{socket.gethostname()}:{os.getpid()}")
     state = _UnitState({"sequence_id": task.unit.teach_sequence_id, "frame_index": None})
-    reader = ThreadPoolExecutor(READERS, thread_name_prefix="ivos-read")
+    reader = ThreadPoolExecutor(1, thread_name_prefix="ivos-read")
     post: FramePost | None = None
     try:
         if idx is None:
