@@ -13,6 +13,7 @@ in ``vocab.SCORES`` plus its computation in the family's ``combine`` (or a new f
 from __future__ import annotations
 
 import math
+import warnings
 from typing import ClassVar
 
 import numpy as np
@@ -91,9 +92,14 @@ def _split_key(scores: pd.DataFrame) -> pd.Series:
 
 def per_object_table(scores: pd.DataFrame) -> pd.DataFrame:
     """One row per (split, sequence, object): J/F mean, recall, decay over its frames in order."""
+    return _per_object(scores, _split_key(scores))
+
+
+def _per_object(scores: pd.DataFrame, split_key: pd.Series) -> pd.DataFrame:
+    """:func:`per_object_table` with the table's :func:`_split_key` given."""
     if len(scores) == 0:
         return pd.DataFrame([], columns=PER_OBJECT_COLUMNS)
-    split_codes, splits = pd.factorize(_split_key(scores), sort=True)
+    split_codes, splits = pd.factorize(split_key, sort=True)
     seq_codes, seqs = pd.factorize(scores["sequence_id"], sort=True)
     objects = scores["object_id"].to_numpy()
     # the rows ordered by (split, sequence, object, frame), ties kept in table order
@@ -103,23 +109,36 @@ def per_object_table(scores: pd.DataFrame) -> pd.DataFrame:
     stops = np.r_[starts[1:], len(order)]
     j, f = scores["J"].to_numpy()[order], scores["F"].to_numpy()[order]
     instances = scores["instance"].to_numpy()[order]
-    rows = []
-    for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
-        jm, jr, jd = statistics(j[a:b])
-        fm, fr, fd = statistics(f[a:b])
-        inst, split = instances[a], splits[keys[0, a]]
-        rows.append({"Sequence": seqs[keys[1, a]], "Object": int(keys[2, a]),
-                     "Instance": None if pd.isna(inst) else str(inst), "Split": split or None,
-                     "Frames": b - a, "J&F-Mean": (jm + fm) / 2, "J-Mean": jm, "J-Recall": jr,
-                     "J-Decay": jd, "F-Mean": fm, "F-Recall": fr, "F-Decay": fd})
-    return pd.DataFrame(rows, columns=PER_OBJECT_COLUMNS)
+    stats = [(*statistics(j[a:b]), *statistics(f[a:b]))
+             for a, b in zip(starts.tolist(), stops.tolist(), strict=True)]
+    jm, jr, jd, fm, fr, fd = (np.array(c, dtype=np.float64).reshape(len(starts))
+                              for c in zip(*stats, strict=True))
+    firsts = keys[:, starts]
+    columns = {
+        "Sequence": [seqs[k] for k in firsts[1].tolist()],
+        "Object": firsts[2].tolist(),
+        "Instance": [None if pd.isna(v) else str(v) for v in instances[starts].tolist()],
+        "Split": [splits[k] or None for k in firsts[0].tolist()],
+        "Frames": (stops - starts).tolist(),
+        "J&F-Mean": (jm + fm) / 2, "J-Mean": jm, "J-Recall": jr, "J-Decay": jd,
+        "F-Mean": fm, "F-Recall": fr, "F-Decay": fd}
+    return pd.DataFrame(columns, columns=PER_OBJECT_COLUMNS)
+
+
+def _nanmean(values: pd.Series) -> float:
+    """The mean of the non-NaN ``values`` (NaN when none), as the official code's
+    ``np.nanmean``: NaNs summed as zeros (the same pairwise sum as pandas' ``mean`` without
+    bottleneck, and independent of whether it is installed)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=RuntimeWarning)
+        return float(np.nanmean(values.to_numpy(dtype=np.float64)))
 
 
 def davis_summary(per_object: pd.DataFrame) -> dict[str, float]:
     """DAVIS global numbers: each statistic averaged over objects; J&F = (J-Mean + F-Mean) / 2."""
     if len(per_object) == 0:
         return {c: math.nan for c in DAVIS_COLUMNS}
-    out = {c: float(per_object[c].mean()) for c in DAVIS_COLUMNS[1:]}
+    out = {c: _nanmean(per_object[c]) for c in DAVIS_COLUMNS[1:]}
     out["J&F-Mean"] = (out["J-Mean"] + out["F-Mean"]) / 2
     return {c: out[c] for c in DAVIS_COLUMNS}
 
@@ -136,16 +155,25 @@ def fbms_prf(scores: pd.DataFrame) -> tuple[float, float, float]:
     """FBMS-style (precision, recall, F): pixel P and R averaged over object-frames, F from them."""
     if len(scores) == 0 or "region_precision" not in scores:
         return math.nan, math.nan, math.nan
-    p = float(scores["region_precision"].mean())
-    r = float(scores["region_recall"].mean())
+    p = _nanmean(scores["region_precision"])
+    r = _nanmean(scores["region_recall"])
     return p, r, (0.0 if p + r == 0 else 2 * p * r / (p + r))
 
 
 def _summary_row(name: str, scores: pd.DataFrame, per_object: pd.DataFrame) -> dict[str, object]:
     seq_codes, seqs = pd.factorize(scores["sequence_id"])  # missing ids: code -1, not in seqs
-    frames = np.unique(np.stack([seq_codes, scores["frame_index"].to_numpy()]), axis=1)
+    frame_index = scores["frame_index"].to_numpy(dtype=np.int64)
+    frames = 0
+    if len(frame_index):  # distinct (sequence code, frame) pairs, as one int64 key each
+        low = int(frame_index.min())
+        span = int(frame_index.max()) - low + 1
+        if span * (len(seqs) + 1) < 2**62:
+            frames = int(np.unique((seq_codes.astype(np.int64) + 1) * span
+                                   + (frame_index - low)).size)
+        else:  # frame numbers too far apart for one key
+            frames = np.unique(np.stack([seq_codes, frame_index]), axis=1).shape[1]
     row: dict[str, object] = {"Split": name, "Sequences": len(seqs),
-                              "Objects": len(per_object), "Frames": frames.shape[1]}
+                              "Objects": len(per_object), "Frames": frames}
     for metric in METRICS:
         row.update(metric.combine(scores, per_object))
     return row
@@ -153,16 +181,19 @@ def _summary_row(name: str, scores: pd.DataFrame, per_object: pd.DataFrame) -> d
 
 def global_table(scores: pd.DataFrame) -> pd.DataFrame:
     """Row ``all`` (every scored object-frame), then one row per split in sorted order."""
-    per_object = per_object_table(scores)
-    rows = [_summary_row(ALL, scores, per_object)]
     keys = _split_key(scores)
+    per_object = _per_object(scores, keys)
+    rows = [_summary_row(ALL, scores, per_object)]
     obj_split = per_object["Split"].fillna("")
-    for split in sorted(set(keys) - {""}):
-        if (keys == split).all():  # every row is in it: the numbers of row "all"
+    key_values = keys.to_numpy(dtype=object)
+    for split in sorted(set(key_values.tolist()) - {""}):
+        inside = key_values == split
+        if inside.all():  # every row is in it: the numbers of row "all"
             rows.append({**rows[0], "Split": split})
             continue
-        rows.append(_summary_row(split, scores[keys == split], per_object[obj_split == split]))
-    table = pd.DataFrame(rows, columns=GLOBAL_COLUMNS)
-    for c in GLOBAL_COLUMNS[len(COUNT_COLUMNS):]:
-        table[c] = table[c].astype(np.float64)
-    return table
+        rows.append(_summary_row(split, scores[inside],
+                                 per_object[(obj_split == split).to_numpy()]))
+    counts = len(COUNT_COLUMNS)
+    return pd.DataFrame({c: [r[c] for r in rows] if i < counts else
+                         np.array([r[c] for r in rows], dtype=np.float64)
+                         for i, c in enumerate(GLOBAL_COLUMNS)}, columns=GLOBAL_COLUMNS)

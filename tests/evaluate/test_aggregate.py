@@ -145,3 +145,38 @@ def test_per_object_and_global_tables_equal_the_plain_group_by(scores: pd.DataFr
                              _reference_per_object(scores[keys == split]))
         assert [mine[c] for c in alone if c != "Split"] == pytest.approx(
             [alone[c] for c in alone if c != "Split"], nan_ok=True, rel=0, abs=0)
+
+
+def _reference_summary(scores: pd.DataFrame) -> dict[str, float]:
+    """Row ``all`` of the global table by plain pandas calls over the plain per-object table."""
+    per_object = _reference_per_object(scores)
+    row = {c: float(per_object[c].mean()) for c in DAVIS_COLUMNS[1:]}
+    row["J&F-Mean"] = (row["J-Mean"] + row["F-Mean"]) / 2
+    row["Sequences"] = scores["sequence_id"].nunique()
+    row["Objects"] = len(per_object)
+    row["Frames"] = len(scores[["sequence_id", "frame_index"]].drop_duplicates())
+    row["mIoU"] = float(scores.groupby("sequence_id", sort=True)["J"].mean().mean())
+    p, r = float(scores["region_precision"].mean()), float(scores["region_recall"].mean())
+    row.update({"FBMS-Precision": p, "FBMS-Recall": r,
+                "FBMS-F": 0.0 if p + r == 0 else 2 * p * r / (p + r)})
+    return row
+
+
+@settings(max_examples=80, deadline=None)
+@given(score_tables())
+def test_row_all_equals_plain_pandas_to_the_bit(scores: pd.DataFrame) -> None:
+    from ivos_bench.evaluate.aggregate import GLOBAL_COLUMNS
+
+    row = global_table(scores).iloc[0]
+    expected = _reference_summary(scores)
+    assert set(expected) == set(GLOBAL_COLUMNS) - {"Split"}
+    assert [row[c] for c in expected] == pytest.approx(list(expected.values()), rel=0, abs=0,
+                                                      nan_ok=True)
+
+
+def test_frames_are_counted_per_sequence_however_far_apart_their_numbers() -> None:
+    scores = _scores().reset_index(drop=True)
+    scores["frame_index"] = scores["frame_index"] * 2**61  # no single int64 key fits
+    row = global_table(scores).iloc[0]
+    assert row["Frames"] == len(scores[["sequence_id", "frame_index"]].drop_duplicates()) == 7
+    assert row["Sequences"] == 2
