@@ -31,7 +31,35 @@ def empty_scores() -> pd.DataFrame:
     return _typed(pd.DataFrame({c: [] for c in SCORE_COLUMNS}), SORT_KEYS)
 
 
+def _dtype_of(column: str) -> Any:
+    """The dtype :func:`_typed` gives ``column``."""
+    if column in _STRINGS:
+        return pd.StringDtype()
+    return np.dtype(np.float64) if column in _FLOATS else np.dtype(np.int64)
+
+
+def _in_key_order(df: pd.DataFrame, keys: list[str]) -> bool:
+    """Whether the rows of ``df`` are sorted by ``keys`` (a string column first, the rest
+    integers), none of them missing: what a stable sort would leave as it is."""
+    if len(df) < 2:
+        return True
+    if df[keys[0]].isna().any():
+        return False
+    text = df[keys[0]].to_numpy(dtype=object)
+    ints = [df[k].to_numpy(dtype=np.int64) for k in keys[1:]]
+    # row i <= row i+1, compared key by key from the last: (a0, a1..) <= (b0, b1..)
+    ordered = np.ones(len(df) - 1, dtype=bool)
+    for a in reversed(ints):
+        ordered = (a[:-1] < a[1:]) | ((a[:-1] == a[1:]) & ordered)
+    ordered = (text[:-1] < text[1:]) | ((text[:-1] == text[1:]) & ordered)
+    return bool(ordered.all())
+
+
 def _typed(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    columns = PAIR_COLUMNS if "predicted_id" in keys else SCORE_COLUMNS
+    if (tuple(df.columns) == columns and all(df[c].dtype == _dtype_of(c) for c in columns)
+            and _in_key_order(df, keys)):
+        return df.reset_index(drop=True)  # typed and sorted already: as the path below gives
     out = pd.DataFrame({
         "sequence_id": df["sequence_id"].astype("string"),
         "split": df["split"].astype("string"),

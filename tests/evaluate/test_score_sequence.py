@@ -8,6 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from evaluate_fakes import FakeEvaluation, FakeIndex, moving_square_masks
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from ivos_bench.errors import IvosError
 from ivos_bench.evaluate import SCORE_COLUMNS, score_sequence
@@ -129,3 +131,45 @@ def test_scorer_take_matches_score_sequence() -> None:
     for i, p in preds.items():  # out of frame order: take sorts
         scorer.frame(i, p)
     pd.testing.assert_frame_equal(scorer.take(), score_sequence(idx, ev, preds))
+
+
+def _plain_sorted(df: pd.DataFrame, columns: tuple[str, ...], keys: list[str]) -> pd.DataFrame:
+    """The canonical table the plain way: each column cast, a stable sort, a fresh index."""
+    from ivos_bench.evaluate import scoring as sc
+
+    typed = pd.DataFrame({c: df[c].astype("string" if c in sc._STRINGS else
+                                          "float64" if c in sc._FLOATS else "int64")
+                          for c in columns})
+    return typed.sort_values(keys, kind="stable").reset_index(drop=True)
+
+
+_KEY_ROWS = st.lists(st.tuples(st.sampled_from(["a", "b", "B", "seq-10", "seq-9", "Ä"]),
+                               st.integers(1, 3), st.integers(0, 4)), max_size=12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(keys=_KEY_ROWS, ordered=st.booleans(), typed=st.booleans(), missing=st.booleans())
+# typed tables one step out of order, by each key in turn
+@example(keys=[("b", 1, 0), ("a", 1, 0)], ordered=False, typed=True, missing=False)
+@example(keys=[("a", 2, 0), ("a", 1, 0)], ordered=False, typed=True, missing=False)
+@example(keys=[("a", 1, 1), ("a", 1, 0)], ordered=False, typed=True, missing=False)
+@example(keys=[("a", 1, 0), ("a", 1, 1), ("a", 1, 0)], ordered=False, typed=True, missing=False)
+def test_sorted_tables_are_the_plain_cast_and_stable_sort(
+        keys: list[tuple[Any, ...]], ordered: bool, typed: bool, missing: bool) -> None:
+    """sort_scores / sort_pairs on tables typed or not, in key order or not (a table that is
+    both is returned as it is, re-indexed), a sequence id missing or not."""
+    from ivos_bench.evaluate import scoring as sc
+
+    if ordered:
+        keys = sorted(keys, key=lambda k: k)  # ties: equal tuples, any order is stable
+    for columns, sort_keys, make in ((sc.SCORE_COLUMNS, sc.SORT_KEYS, sc.sort_scores),
+                                     (sc.PAIR_COLUMNS, sc.PAIR_SORT_KEYS, sc.sort_pairs)):
+        rows = _rows(columns, [(*k, 2 - n % 2) for n, k in enumerate(keys)])
+        df = pd.DataFrame(rows)
+        if typed and len(df):
+            df = _plain_sorted(df, columns, []).set_axis(range(10, 10 + len(df)))
+        if missing and len(df):
+            df.loc[df.index[-1], "sequence_id"] = None
+        expected = (_plain_sorted(df, columns, sort_keys) if len(df) else
+                    make(pd.DataFrame({c: [] for c in columns})))
+        pd.testing.assert_frame_equal(make(df), expected, check_exact=True)
