@@ -8,6 +8,11 @@ times, interleaved in this one process (``--repeat`` rounds, min and median kept
   end (the library call behind ``ivos-bench run``: plan, read ahead, segment, validate,
   encode and write every prediction atomically, score every frame, run.json, Parquet).
   Overhead = (wall time - the segmenter's own time that run.json records) / frames.
+  The segmenter's recorded time includes any slowdown the harness's own threads cause
+  it (they share the cores), so the overhead is also given against the segmenter timed
+  alone on the same frames (serially, min of 5 passes): (wall - frames x that time) /
+  frames, the conservative figure (a change that only shifts work into the segmenter's
+  time does not improve it).
 - **plain reference loop**: what a straightforward script does for the same frames, one
   after the other: ``cv2.imread``, the segmenter, ``p >= 0.5``, Pillow's palette PNG
   written with ``open``; no scoring, no validation, no fsync. Its overhead is its wall
@@ -124,6 +129,22 @@ def cli_run(index: Path, out: Path) -> tuple[float, float, int]:
     return wall, seg, frames
 
 
+def segmenter_alone_ms(idx: Any, seq: str, frames: int, repeat: int = 5) -> float:
+    """``all-foreground``'s own time per frame, alone on this thread: min over ``repeat``
+    passes over the first ``frames`` frames of ``seq`` (decoded beforehand)."""
+    from baselines.simple import AllForeground
+
+    seg = AllForeground()
+    images = [idx.image(seq, i) for i in range(frames)]
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for image in images:
+            seg.segment(image)
+        best = min(best, (time.perf_counter() - t0) / len(images))
+    return 1e3 * best
+
+
 def steps_ms(idx: Any, seq: str, frames: int, repeat: int = 5) -> dict[str, float]:
     """Per-frame cost of each step of the harness, serial on one thread, min over
     ``repeat`` passes (the least disturbed estimate on a loaded machine)."""
@@ -183,6 +204,8 @@ def main() -> None:
         seqs = sorted(idx.sequences()["sequence_id"])
         harness_run(idx, tmp / "warm")  # imports, index tables, page cache
         plain_loop(tmp / "data", tmp / "warm-plain")
+        alone = segmenter_alone_ms(idx, seqs[0], min(args.frames, 64))
+        print(f"segmenter alone: {alone:.3f} ms/frame")
         rows: list[dict[str, float]] = []
         for r in range(args.repeat):
             c0 = time.process_time()
@@ -191,7 +214,8 @@ def main() -> None:
             hw, hs, hn = harness_run(idx, tmp / f"run{r}")
             c2 = time.process_time()
             row = {"plain": 1e3 * (pw - ps) / pn, "harness": 1e3 * (hw - hs) / hn,
-                   "seg": 1e3 * hs / hn, "plain CPU": 1e3 * (c1 - c0 - ps) / pn,
+                   "seg": 1e3 * hs / hn, "wall": 1e3 * hw / hn,
+                   "vs alone": 1e3 * hw / hn - alone, "plain CPU": 1e3 * (c1 - c0 - ps) / pn,
                    "harness CPU": 1e3 * (c2 - c1 - hs) / hn}
             if args.cli:
                 cw, cs, cn = cli_run(tmp / "index", tmp / f"cli{r}")
@@ -202,16 +226,22 @@ def main() -> None:
                   f"{row['plain']:.2f} (ratio {row['ratio']:.2f})"
                   + (f", CLI incl. start {row['cli']:.2f}" if args.cli else "")
                   + f"; CPU (all threads) harness {row['harness CPU']:.2f}, plain "
-                  f"{row['plain CPU']:.2f}; segmenter {row['seg']:.2f}")
+                  f"{row['plain CPU']:.2f}; segmenter {row['seg']:.2f}; wall {row['wall']:.2f}, "
+                  f"overhead against the segmenter alone {row['vs alone']:.2f}")
         if not args.no_steps:
             print("steps alone, serial, ms/frame (min of 5):")
             for key, value in steps_ms(idx, seqs[0], min(args.frames, 64)).items():
                 print(f"  {key:36s} {value:6.2f}")
-        for key in ("harness", "plain", "cli", "harness CPU", "plain CPU"):
+        for key in ("harness", "vs alone", "plain", "cli", "harness CPU", "plain CPU"):
             if key in rows[0]:
                 vals = [x[key] for x in rows]
-                print(f"{key} overhead: min {min(vals):.2f}, median "
+                label = "harness overhead against the segmenter alone" if key == "vs alone" \
+                    else f"{key} overhead"
+                print(f"{label}: min {min(vals):.2f}, median "
                       f"{statistics.median(vals):.2f} ms/frame")
+        walls = [x["wall"] for x in rows]
+        print(f"harness wall per frame (segmenter included): min {min(walls):.2f}, median "
+              f"{statistics.median(walls):.2f} ms")
         print(f"ratio harness / plain loop: min-of-each "
               f"{min(x['harness'] for x in rows) / min(x['plain'] for x in rows):.2f}, "
               f"median of rounds {statistics.median(x['ratio'] for x in rows):.2f}")
