@@ -111,8 +111,7 @@ def _per_object(scores: pd.DataFrame, split_key: pd.Series) -> pd.DataFrame:
     instances = scores["instance"].to_numpy()[order]
     stats = [(*statistics(j[a:b]), *statistics(f[a:b]))
              for a, b in zip(starts.tolist(), stops.tolist(), strict=True)]
-    jm, jr, jd, fm, fr, fd = (np.array(c, dtype=np.float64).reshape(len(starts))
-                              for c in zip(*stats, strict=True))
+    jm, jr, jd, fm, fr, fd = (np.array(c, dtype=np.float64) for c in zip(*stats, strict=True))
     firsts = keys[:, starts]
     columns = {
         "Sequence": [seqs[k] for k in firsts[1].tolist()],
