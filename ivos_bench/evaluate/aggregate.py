@@ -125,9 +125,9 @@ def _per_object(scores: pd.DataFrame, split_key: pd.Series) -> pd.DataFrame:
 
 
 def _nanmean(values: pd.Series) -> float:
-    """The mean of the non-NaN ``values`` (NaN when none), as the official code's
-    ``np.nanmean``: NaNs summed as zeros (the same pairwise sum as pandas' ``mean`` without
-    bottleneck, and independent of whether it is installed)."""
+    """The mean of the non-NaN ``values`` (NaN when none) by ``np.nanmean``: the official
+    code's ``np.mean`` where none is NaN, and pandas' ``mean`` to the bit without
+    bottleneck (whose sum differs), whether or not it is installed."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=RuntimeWarning)
         return float(np.nanmean(values.to_numpy(dtype=np.float64)))
