@@ -32,7 +32,7 @@ def empty_scores() -> pd.DataFrame:
 
 
 def _dtype_of(column: str) -> Any:
-    """The dtype :func:`_typed` gives ``column``."""
+    """The dtype of ``column`` in a canonical scores or pairs table (:func:`_typed`)."""
     if column in _STRINGS:
         return pd.StringDtype()
     return np.dtype(np.float64) if column in _FLOATS else np.dtype(np.int64)
@@ -60,17 +60,7 @@ def _typed(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     if (tuple(df.columns) == columns and all(df[c].dtype == _dtype_of(c) for c in columns)
             and _in_key_order(df, keys)):
         return df.reset_index(drop=True)  # typed and sorted already: as the path below gives
-    out = pd.DataFrame({
-        "sequence_id": df["sequence_id"].astype("string"),
-        "split": df["split"].astype("string"),
-        "frame_index": df["frame_index"].astype("int64"),
-        "name": df["name"].astype("string"),
-        "object_id": df["object_id"].astype("int64"),
-        "instance": df["instance"].astype("string"),
-        **{c: df[c].astype("float64") for c in _FLOATS},
-        **({"predicted_id": df["predicted_id"].astype("int64")} if "predicted_id" in keys
-           else {}),
-    })
+    out = pd.DataFrame({c: df[c].astype(_dtype_of(c)) for c in columns})
     return out.sort_values(keys, kind="stable").reset_index(drop=True)
 
 
